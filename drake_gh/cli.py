@@ -1,0 +1,71 @@
+"""Command line: ``drake-gh run SCENARIO --out DIR [--set key=value ...]``.
+
+Thin: parsing, error reporting and printing only; the work is in
+``drake_gh.simulate``.  A bad scenario gives one line naming the file and the
+key, exit status 2, and nothing written.
+"""
+
+import argparse
+import sys
+from pathlib import Path
+
+
+def _add_scenario_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("scenario", help="scenario YAML file")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a scenario key, e.g. --set robot.payload_kg=70 "
+                        "(list items as terrain.soils[1].mu=0.9); repeatable")
+
+
+def _cmd_run(args) -> int:
+    from drake_gh.scenario import load_scenario
+    from drake_gh.simulate import SimulationError, run_scenario, write_outputs
+
+    sc = load_scenario(args.scenario, args.overrides)
+    try:
+        result = run_scenario(sc, progress=not args.quiet)
+    except SimulationError as err:
+        print(f"{args.scenario}: simulation failed: {err}", file=sys.stderr)
+        return 1
+    files = write_outputs(result, args.out, plot=not args.no_plot)
+    m = result.metrics
+    pose = m["final_pose"]
+    print(f"{sc.name}: {sc.duration_s:g} s simulated in {result.wall_time_s:.2f} s "
+          f"({m['run']['real_time_factor']:.0f}x real time); final pose "
+          f"({pose['x_m']:.2f}, {pose['y_m']:.2f}) m, heading {pose['heading_deg']:.1f} deg; "
+          f"distance {m['distance_m']:.2f} m; peak |F_lon|/F_max {m['peak_F_lon_over_F_max']:.2f}; "
+          f"slip {m['time_in_slip_s']:.2f} s -> {Path(args.out)}/ ({', '.join(f.name for f in files)})")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="drake-gh",
+        description="Greenhouse robot on Drake: MVSim-faithful skid-steer plant, "
+                    "slope-torque feedforward and MPC/PI cascade.")
+    sub = parser.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="simulate one scenario and write log, metrics and plot")
+    _add_scenario_args(run)
+    run.add_argument("--out", required=True, help="output folder (created)")
+    run.add_argument("--no-plot", action="store_true", help="skip plot.png")
+    run.add_argument("--quiet", action="store_true", help="no progress lines")
+    run.set_defaults(func=_cmd_run)
+    return parser
+
+
+def main(argv=None) -> int:
+    from drake_gh.scenario import ScenarioError
+
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except ScenarioError as err:
+        print(str(err), file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

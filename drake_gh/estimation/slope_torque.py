@@ -1,0 +1,72 @@
+"""SlopeTorqueEstimator: the torque that slope, soil and payload put on each
+side's motors, from the IMU pitch (seed eq. 11-12, SPEC section 4)::
+
+    F_rmax  = mu(s) m_pw g,          m_pw = m_robot(p) / nW
+    F_g     = m_pw g sin(pitch)
+    F_Crr   = C_rr(s) m_pw g cos(pitch)
+    F_slope = max(-F_rmax, min(F_g + F_Crr, F_rmax))
+    tau_slope = F_slope R + C_D(s) w
+
+The paper prints "- tau_D"; its benchmark code adds C_damping w, and only "+"
+makes the feedforward oppose the damping, so "+" it is.  w is the measured
+speed of the side (mean of its two wheels) or, as an option, the side's
+speed reference.  s is the sector under the robot (the map, as the paper
+assumes), p the scenario's payload.  tau_slope is zero below a body speed of
+``min_speed_mps`` (paper code).  Sampled at the estimator period.
+"""
+
+import math
+
+from pydrake.systems.framework import LeafSystem
+
+from drake_gh.plant.layout import GroundIndex, StateIndex
+from drake_gh.plant.vehicle import G, VehicleParams
+from drake_gh.scenario import EstimatorConfig
+
+
+class SlopeTorqueEstimator(LeafSystem):
+    """Inputs ``tilt`` (IMU pitch, roll), ``w`` (4 wheel speeds), ``ground``
+    (soil under the robot), ``state`` (chassis, for the speed gate) and, used
+    only with ``speed_source: reference``, ``w_ref`` (2 side speeds).
+    Output ``tau_slope`` (2: left, right) [N m]."""
+
+    def __init__(self, config: EstimatorConfig, vehicle: VehicleParams,
+                 soil_coefficients: dict):
+        super().__init__()
+        self._m_pw = vehicle.total_mass_kg / vehicle.n_wheels
+        self._R = vehicle.wheel_radius_m
+        self._coeffs = dict(soil_coefficients)
+        self._min_speed = config.min_speed_mps
+        self._use_ref = config.speed_source == "reference"
+        self._tilt = self.DeclareVectorInputPort("tilt", 2)
+        self._w = self.DeclareVectorInputPort("w", 4)
+        self._ground = self.DeclareVectorInputPort("ground", GroundIndex.SIZE)
+        self._state = self.DeclareVectorInputPort("state", StateIndex.SIZE)
+        self._w_ref = self.DeclareVectorInputPort("w_ref", 2)
+        tau = self.DeclareDiscreteState(2)
+        self.DeclarePeriodicDiscreteUpdateEvent(config.period_s, 0.0, self._update)
+        self.DeclareStateOutputPort("tau_slope", tau)
+
+    def estimate(self, pitch: float, soil: int, w_left: float, w_right: float,
+                 speed_mps: float) -> tuple:
+        if speed_mps < self._min_speed:
+            return 0.0, 0.0
+        mu, c_d, c_rr = self._coeffs[soil]
+        f_rmax = mu * self._m_pw * G
+        f = self._m_pw * G * math.sin(pitch) + c_rr * self._m_pw * G * math.cos(pitch)
+        f = max(-f_rmax, min(f, f_rmax))
+        base = f * self._R
+        return base + c_d * w_left, base + c_d * w_right
+
+    def _update(self, context, discrete_state):
+        pitch = self._tilt.Eval(context)[0]
+        soil = int(self._ground.Eval(context)[GroundIndex.SOIL])
+        st = self._state.Eval(context)
+        speed = math.hypot(st[StateIndex.VX], st[StateIndex.VY])
+        if self._use_ref and self._w_ref.HasValue(context):
+            wl, wr = self._w_ref.Eval(context).tolist()
+        else:
+            w = self._w.Eval(context).tolist()
+            wl, wr = 0.5 * (w[0] + w[2]), 0.5 * (w[1] + w[3])
+        discrete_state.get_mutable_vector().SetFromVector(
+            self.estimate(float(pitch), soil, wl, wr, speed))

@@ -1,0 +1,30 @@
+"""Terrain: the ground under the robot, from the chassis pose.
+
+Output ``ground`` (GroundIndex): per wheel the soil coefficients (mu, C_D,
+C_rr) of the sector it stands on; for the body the pitch and roll of the
+least-squares wheel plane, the grade along the heading, the slope gravity
+force and the sector number s under the centre.  It is what the IMU samples
+and the estimator and the logs read; the physics step gets the same numbers
+from the same ``GroundProbe`` inside ``TerrainFriction``.
+"""
+
+from pydrake.systems.framework import LeafSystem
+
+from drake_gh.plant.ground_probe import GroundProbe
+from drake_gh.plant.layout import GroundIndex, StateIndex
+
+
+class Terrain(LeafSystem):
+    """Input ``state`` (chassis state); output ``ground`` (GroundIndex)."""
+
+    def __init__(self, probe: GroundProbe):
+        super().__init__()
+        self.probe = probe
+        self._state = self.DeclareVectorInputPort("state", StateIndex.SIZE)
+        self.DeclareVectorOutputPort(
+            "ground", GroundIndex.SIZE, self._calc_ground,
+            prerequisites_of_calc={self.input_port_ticket(self._state.get_index())})
+
+    def _calc_ground(self, context, output):
+        x, y, theta = self._state.Eval(context).tolist()[:3]
+        output.SetFromVector(self.probe.sample(x, y, theta))

@@ -1,0 +1,574 @@
+"""Scenario files: dataclasses, loading, command-line overrides and validation.
+
+A scenario is one YAML file that fully describes a run: the robot, the ground
+(soil table, sectors, elevation), the sensors, the command and the timing.
+It is loaded with pydrake's ``yaml_load_typed`` into the ``Scenario``
+dataclass below.  Because ``yaml_load_typed`` reports an unknown key without
+its path, the raw YAML is first checked here against the dataclass schema so
+that every error names the file and the dotted key path::
+
+    scenarios/x.yaml: robot.payload_kg: must be in [0, 75], got 90
+
+Units are part of every field name (``_kg``, ``_m``, ``_s``, ``_pct``, ...).
+Numbers default to the seed paper and SPEC (benchmark greenhouse, AgriCobIoT I).
+"""
+
+
+
+import dataclasses
+import math
+import re
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from pydrake.common.yaml import yaml_dump, yaml_dump_typed, yaml_load_typed
+
+
+class ScenarioError(ValueError):
+    """A scenario that cannot be run: one line naming the file and the key."""
+
+    def __init__(self, source: str, key: str, message: str):
+        self.source = source
+        self.key = key
+        self.message = message
+        super().__init__(f"{source}: {key}: {message}" if key else f"{source}: {message}")
+
+
+# --------------------------------------------------------------------------
+# Schema
+# --------------------------------------------------------------------------
+
+
+@dataclass
+class RobotConfig:
+    """AgriCobIoT I (Husky A200 base), the benchmark's ``agricobiot`` vehicle."""
+
+    chassis_mass_kg: float = 70.0
+    payload_kg: float = 0.0
+    wheel_mass_kg: float = 3.0
+    wheel_radius_m: float = 0.16
+    wheel_width_m: float = 0.1
+    # Wheel centres at (+-wheel_x_m, +-wheel_y_m) in the body frame.
+    wheel_x_m: float = 0.265
+    wheel_y_m: float = 0.3
+    # Chassis footprint used for the yaw inertia (uniform box) and drawings.
+    body_length_m: float = 0.99
+    body_width_m: float = 0.67
+    # Box2D velocity damping, v <- v / (1 + c*h).
+    linear_damping_per_s: float = 0.1
+    angular_damping_per_s: float = 0.1
+
+
+@dataclass
+class SoilConfig:
+    """One soil type s of seed Table 3."""
+
+    id: int = 0
+    name: str = ""
+    mu: float = 0.2
+    c_rr: float = 0.0
+    c_d_nms_per_rad: float = 1.25
+
+
+@dataclass
+class SectorConfig:
+    """An axis-aligned zone of the greenhouse floor with one soil."""
+
+    name: str = ""
+    soil: int = 0
+    x_min_m: float = 0.0
+    x_max_m: float = 0.0
+    y_min_m: float = 0.0
+    y_max_m: float = 0.0
+
+
+@dataclass
+class ElevationConfig:
+    """Where the ground height comes from.
+
+    kind: ``flat`` | ``ramp`` | ``procedural`` | ``image``.
+    """
+
+    kind: str = "flat"
+    # ramp
+    grade_pct: float = 0.0
+    uphill_heading_deg: float = 90.0
+    origin_x_m: float = 0.0
+    origin_y_m: float = 0.0
+    # procedural
+    grade_cap_pct: float = 5.0
+    wavelength_m: float = 6.0
+    n_modes: int = 6
+    seed: int = 0
+    # image (MVSim elevation_map); a relative path is taken from the scenario file
+    image_path: str = ""
+    resolution_m: float = 0.3
+    corner_min_x_m: float = -2.5
+    corner_min_y_m: float = -5.0
+    min_z_m: float = -0.3
+    max_z_m: float = 0.3
+
+
+def _paper_soils() -> list[SoilConfig]:
+    # Seed Table 3.  The benchmark code uses mu 0.9 for concrete; the paper's
+    # 0.8 is the default here.
+    return [
+        SoilConfig(id=1, name="gravel_sand", mu=0.2, c_rr=0.10, c_d_nms_per_rad=1.25),
+        SoilConfig(id=2, name="concrete", mu=0.8, c_rr=0.01, c_d_nms_per_rad=0.75),
+        SoilConfig(id=3, name="compact_sand", mu=0.5, c_rr=0.05, c_d_nms_per_rad=1.00),
+    ]
+
+
+def _benchmark_sectors() -> list[SectorConfig]:
+    return [
+        SectorConfig("compact_sand", 3, 2.0, 24.7, 1.09, 12.7),
+        SectorConfig("concrete", 2, 2.0, 24.7, 12.7, 15.0),
+        SectorConfig("gravel_sand", 1, 2.0, 24.7, 15.0, 21.6),
+    ]
+
+
+def _default_soil() -> SoilConfig:
+    # The benchmark vehicle's own friction outside every zone (mu 0.2,
+    # C_D 1.25).  Its file also writes Crr 0.02, which MVSim's default
+    # friction ignores, hence 0 here.
+    return SoilConfig(id=0, name="default", mu=0.2, c_rr=0.0, c_d_nms_per_rad=1.25)
+
+
+@dataclass
+class GreenhouseConfig:
+    """Crop rows of the benchmark greenhouse (obstacles for the MPC and maps)."""
+
+    enabled: bool = True
+    n_aisles: int = 5
+    aisle_pitch_m: float = 4.0
+    plant_jitter_m: float = 0.35
+
+
+@dataclass
+class TerrainConfig:
+    soils: list[SoilConfig] = field(default_factory=_paper_soils)
+    sectors: list[SectorConfig] = field(default_factory=_benchmark_sectors)
+    default_soil: SoilConfig = field(default_factory=_default_soil)
+    # What to do where two sectors overlap: error | first | last.
+    sector_overlap: str = "error"
+    # MVSim >= 2026 rolling resistance T_rr = C_rr*m_p*g*R*tanh(100*w);
+    # false gives strict MVSim-classic parity.
+    rolling_resistance: bool = True
+    elevation: ElevationConfig = field(default_factory=ElevationConfig)
+    greenhouse: GreenhouseConfig = field(default_factory=GreenhouseConfig)
+
+
+@dataclass
+class ImuConfig:
+    period_s: float = 0.005
+    pitch_noise_std_rad: float = 0.0
+    roll_noise_std_rad: float = 0.0
+    pitch_bias_rad: float = 0.0
+    roll_bias_rad: float = 0.0
+
+
+@dataclass
+class EstimatorConfig:
+    """Slope-torque estimator (seed eq. 11-12, SPEC section 4)."""
+
+    period_s: float = 0.005
+    # Speed in the damping term C_D*w: ``measured`` side speed (paper code)
+    # or ``reference``.
+    speed_source: str = "measured"
+    # tau_slope is zeroed below this body speed (paper code).
+    min_speed_mps: float = 0.01
+
+
+@dataclass
+class TorqueBreakpoint:
+    """Motor torque per side from t_s on (zero-order hold)."""
+
+    t_s: float = 0.0
+    left_nm: float = 0.0
+    right_nm: float = 0.0
+
+
+@dataclass
+class CommandConfig:
+    """What drives the motors.  ``torque_profile``: open loop, per side."""
+
+    mode: str = "torque_profile"
+    torque_profile: list[TorqueBreakpoint] = field(
+        default_factory=lambda: [TorqueBreakpoint(0.0, 1.0, 1.0)]
+    )
+
+
+@dataclass
+class InitialPose:
+    x_m: float = 10.1
+    y_m: float = 3.0
+    heading_deg: float = 90.0
+
+
+@dataclass
+class Scenario:
+    name: str = "scenario"
+    description: str = ""
+    seed: int = 0
+    duration_s: float = 10.0
+    physics_period_s: float = 0.001
+    log_period_s: float = 0.01
+    # fused: TerrainFriction, WheelMotors and Chassis stepped in one system
+    # (fast, the default); modular: as separate Drake systems (same numbers).
+    plant_wiring: str = "fused"
+    robot: RobotConfig = field(default_factory=RobotConfig)
+    terrain: TerrainConfig = field(default_factory=TerrainConfig)
+    initial_pose: InitialPose = field(default_factory=InitialPose)
+    imu: ImuConfig = field(default_factory=ImuConfig)
+    estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
+    command: CommandConfig = field(default_factory=CommandConfig)
+    # Folder of the scenario file (for relative paths); not part of the YAML.
+    source_dir: typing.ClassVar[str] = "."
+
+    def soil(self, soil_id: int) -> SoilConfig:
+        if soil_id == self.terrain.default_soil.id:
+            return self.terrain.default_soil
+        for s in self.terrain.soils:
+            if s.id == soil_id:
+                return s
+        raise KeyError(soil_id)
+
+
+PLANT_WIRINGS = ("fused", "modular")
+ELEVATION_KINDS = ("flat", "ramp", "procedural", "image")
+OVERLAP_RULES = ("error", "first", "last")
+COMMAND_MODES = ("torque_profile",)
+SPEED_SOURCES = ("measured", "reference")
+
+
+# --------------------------------------------------------------------------
+# Raw-YAML checks against the schema (unknown keys, wrong types), with paths
+# --------------------------------------------------------------------------
+
+
+def _type_name(tp) -> str:
+    if dataclasses.is_dataclass(tp):
+        return "mapping"
+    origin = typing.get_origin(tp)
+    if origin is list:
+        return "list"
+    return getattr(tp, "__name__", str(tp))
+
+
+def _check_raw(value, tp, key: str, source: str) -> None:
+    """Checks one raw YAML value against the schema type ``tp``."""
+    if dataclasses.is_dataclass(tp):
+        if not isinstance(value, dict):
+            raise ScenarioError(source, key or "(top level)",
+                                f"expected a mapping, got {_show(value)}")
+        hints = typing.get_type_hints(tp)
+        names = [f.name for f in dataclasses.fields(tp)]
+        for k, v in value.items():
+            sub = f"{key}.{k}" if key else str(k)
+            if k not in names:
+                raise ScenarioError(source, sub, "unknown key (expected one of: "
+                                    + ", ".join(names) + ")")
+            _check_raw(v, hints[k], sub, source)
+        return
+    origin = typing.get_origin(tp)
+    if origin is list:
+        if not isinstance(value, list):
+            raise ScenarioError(source, key, f"expected a list, got {_show(value)}")
+        (item_tp,) = typing.get_args(tp)
+        for i, item in enumerate(value):
+            _check_raw(item, item_tp, f"{key}[{i}]", source)
+        return
+    if tp is bool:
+        ok = isinstance(value, bool)
+    elif tp is int:
+        ok = isinstance(value, int) and not isinstance(value, bool)
+    elif tp is float:
+        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+        if ok and not math.isfinite(float(value)):
+            raise ScenarioError(source, key, f"must be finite, got {value}")
+    elif tp is str:
+        ok = isinstance(value, str)
+    else:  # pragma: no cover - schema uses only the types above
+        ok = True
+    if not ok:
+        raise ScenarioError(source, key, f"expected {_type_name(tp)}, got {_show(value)}")
+
+
+def _show(value) -> str:
+    if isinstance(value, str):
+        return repr(value)
+    if isinstance(value, dict):
+        return "a mapping"
+    if isinstance(value, list):
+        return "a list"
+    return str(value)
+
+
+# --------------------------------------------------------------------------
+# Overrides: --set dotted.key=value
+# --------------------------------------------------------------------------
+
+_INDEX = re.compile(r"^(\w+)\[(\d+)\]$")
+
+
+def _split_key(dotted: str) -> list:
+    parts = []
+    for p in dotted.split("."):
+        m = _INDEX.match(p)
+        if m:
+            parts += [m.group(1), int(m.group(2))]
+        elif p.isdigit():
+            parts.append(int(p))
+        else:
+            parts.append(p)
+    return parts
+
+
+def _parse_scalar(text: str):
+    import yaml  # PyYAML ships with drake's dependencies
+
+    try:
+        return yaml.safe_load(text) if text.strip() else ""
+    except yaml.YAMLError:
+        return text
+
+
+def apply_override(raw: dict, assignment: str, source: str) -> None:
+    """Applies ``dotted.key=value`` (list items as ``a.b[1].c``) to raw YAML."""
+    if "=" not in assignment:
+        raise ScenarioError(source, assignment, "--set expects dotted.key=value")
+    key, text = assignment.split("=", 1)
+    key = key.strip()
+    parts = _split_key(key)
+    if not parts or parts[0] == "":
+        raise ScenarioError(source, key, "--set expects dotted.key=value")
+    schema = Scenario
+    node = raw
+    for i, p in enumerate(parts):
+        last = i == len(parts) - 1
+        if isinstance(p, int):
+            if not isinstance(node, list) or p >= len(node):
+                raise ScenarioError(source, key, f"--set: no list item [{p}] here")
+            if last:
+                node[p] = _parse_scalar(text)
+            else:
+                node = node[p]
+                schema = typing.get_args(schema)[0] if typing.get_origin(schema) is list else schema
+            continue
+        if not dataclasses.is_dataclass(schema):
+            raise ScenarioError(source, key, f"--set: '{p}' is not inside a mapping")
+        hints = typing.get_type_hints(schema)
+        if p not in hints or p == "source_dir":
+            names = [f.name for f in dataclasses.fields(schema)]
+            raise ScenarioError(source, key, "unknown key (expected one of: "
+                                + ", ".join(names) + ")")
+        sub_schema = hints[p]
+        if last:
+            node[p] = _parse_scalar(text)
+            return
+        if p not in node:
+            # Materialise the default so that list items can be addressed.
+            default = getattr(_default_of(schema), p)
+            node[p] = _to_raw(default)
+        node = node[p]
+        schema = sub_schema
+
+
+def _default_of(schema):
+    return schema()
+
+
+def _to_raw(obj):
+    if dataclasses.is_dataclass(obj):
+        return {f.name: _to_raw(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
+    if isinstance(obj, list):
+        return [_to_raw(x) for x in obj]
+    return obj
+
+
+# --------------------------------------------------------------------------
+# Range checks on the typed scenario
+# --------------------------------------------------------------------------
+
+
+def _require(cond: bool, source: str, key: str, message: str) -> None:
+    if not cond:
+        raise ScenarioError(source, key, message)
+
+
+def _in_range(value, lo, hi, source, key, lo_open=False, hi_open=False):
+    ok_lo = value > lo if lo_open else value >= lo
+    ok_hi = value < hi if hi_open else value <= hi
+    lb = "(" if lo_open else "["
+    rb = ")" if hi_open else "]"
+    _require(ok_lo and ok_hi, source, key, f"must be in {lb}{_fmt(lo)}, {_fmt(hi)}{rb}, got {_fmt(value)}")
+
+
+def _fmt(x) -> str:
+    if isinstance(x, float) and x.is_integer() and abs(x) < 1e15:
+        return str(int(x))
+    return str(x)
+
+
+def validate(sc: Scenario, source: str) -> None:
+    """Range and consistency checks; raises ScenarioError naming the key."""
+    r = sc.robot
+    _in_range(r.payload_kg, 0, 75, source, "robot.payload_kg")
+    for name in ("chassis_mass_kg", "wheel_mass_kg", "wheel_radius_m", "wheel_width_m",
+                 "wheel_x_m", "wheel_y_m", "body_length_m", "body_width_m"):
+        _require(getattr(r, name) > 0, source, f"robot.{name}",
+                 f"must be > 0, got {_fmt(getattr(r, name))}")
+    for name in ("linear_damping_per_s", "angular_damping_per_s"):
+        _require(getattr(r, name) >= 0, source, f"robot.{name}",
+                 f"must be >= 0, got {_fmt(getattr(r, name))}")
+
+    _require(sc.duration_s > 0, source, "duration_s", f"must be > 0, got {_fmt(sc.duration_s)}")
+    _in_range(sc.physics_period_s, 0, 0.01, source, "physics_period_s", lo_open=True)
+    _require(sc.plant_wiring in PLANT_WIRINGS, source, "plant_wiring",
+             f"must be one of {', '.join(PLANT_WIRINGS)}, got {sc.plant_wiring!r}")
+    _require(sc.log_period_s >= sc.physics_period_s, source, "log_period_s",
+             f"must be >= physics_period_s ({_fmt(sc.physics_period_s)}), got {_fmt(sc.log_period_s)}")
+
+    t = sc.terrain
+    ids = set()
+    for i, s in enumerate(t.soils + [t.default_soil]):
+        key = f"terrain.soils[{i}]" if i < len(t.soils) else "terrain.default_soil"
+        _require(s.mu > 0, source, f"{key}.mu", f"must be > 0, got {_fmt(s.mu)}")
+        _require(s.c_rr >= 0, source, f"{key}.c_rr", f"must be >= 0, got {_fmt(s.c_rr)}")
+        _require(s.c_d_nms_per_rad >= 0, source, f"{key}.c_d_nms_per_rad",
+                 f"must be >= 0, got {_fmt(s.c_d_nms_per_rad)}")
+        _require(s.id not in ids, source, f"{key}.id", f"duplicate soil id {s.id}")
+        ids.add(s.id)
+    for i, z in enumerate(t.sectors):
+        key = f"terrain.sectors[{i}]"
+        _require(z.soil in ids, source, f"{key}.soil",
+                 f"no soil with id {z.soil} in terrain.soils")
+        _require(z.x_max_m > z.x_min_m, source, f"{key}.x_max_m",
+                 f"must be > x_min_m ({_fmt(z.x_min_m)}), got {_fmt(z.x_max_m)}")
+        _require(z.y_max_m > z.y_min_m, source, f"{key}.y_max_m",
+                 f"must be > y_min_m ({_fmt(z.y_min_m)}), got {_fmt(z.y_max_m)}")
+    _require(t.sector_overlap in OVERLAP_RULES, source, "terrain.sector_overlap",
+             f"must be one of {', '.join(OVERLAP_RULES)}, got {t.sector_overlap!r}")
+    if t.sector_overlap == "error":
+        for i, a in enumerate(t.sectors):
+            for j in range(i + 1, len(t.sectors)):
+                b = t.sectors[j]
+                if (min(a.x_max_m, b.x_max_m) > max(a.x_min_m, b.x_min_m)
+                        and min(a.y_max_m, b.y_max_m) > max(a.y_min_m, b.y_min_m)):
+                    raise ScenarioError(
+                        source, f"terrain.sectors[{j}]",
+                        f"overlaps terrain.sectors[{i}] ({a.name or i}); "
+                        "set terrain.sector_overlap to first or last to allow it")
+
+    e = t.elevation
+    _require(e.kind in ELEVATION_KINDS, source, "terrain.elevation.kind",
+             f"must be one of {', '.join(ELEVATION_KINDS)}, got {e.kind!r}")
+    if e.kind == "ramp":
+        _in_range(e.grade_pct, -30, 30, source, "terrain.elevation.grade_pct")
+    if e.kind == "procedural":
+        _in_range(e.grade_cap_pct, 0, 30, source, "terrain.elevation.grade_cap_pct")
+        _require(e.wavelength_m > 0, source, "terrain.elevation.wavelength_m",
+                 f"must be > 0, got {_fmt(e.wavelength_m)}")
+        _require(e.n_modes >= 1, source, "terrain.elevation.n_modes",
+                 f"must be >= 1, got {e.n_modes}")
+    if e.kind == "image":
+        _require(e.resolution_m > 0, source, "terrain.elevation.resolution_m",
+                 f"must be > 0, got {_fmt(e.resolution_m)}")
+        _require(e.max_z_m >= e.min_z_m, source, "terrain.elevation.max_z_m",
+                 f"must be >= min_z_m ({_fmt(e.min_z_m)}), got {_fmt(e.max_z_m)}")
+        _require(bool(e.image_path), source, "terrain.elevation.image_path",
+                 "required when kind is image")
+        path = resolve_path(sc, e.image_path)
+        from drake_gh.terrain.elevation import ElevationImageError, ImageElevation
+
+        try:
+            ImageElevation(path, e.resolution_m, e.corner_min_x_m, e.corner_min_y_m,
+                           e.min_z_m, e.max_z_m)
+        except ElevationImageError as err:
+            raise ScenarioError(source, "terrain.elevation.image_path", str(err)) from None
+
+    g = t.greenhouse
+    _require(g.n_aisles >= 1, source, "terrain.greenhouse.n_aisles", f"must be >= 1, got {g.n_aisles}")
+    _require(g.aisle_pitch_m > 0, source, "terrain.greenhouse.aisle_pitch_m",
+             f"must be > 0, got {_fmt(g.aisle_pitch_m)}")
+
+    imu = sc.imu
+    _require(imu.period_s >= sc.physics_period_s, source, "imu.period_s",
+             f"must be >= physics_period_s ({_fmt(sc.physics_period_s)}), got {_fmt(imu.period_s)}")
+    for name in ("pitch_noise_std_rad", "roll_noise_std_rad"):
+        _require(getattr(imu, name) >= 0, source, f"imu.{name}",
+                 f"must be >= 0, got {_fmt(getattr(imu, name))}")
+
+    est = sc.estimator
+    _require(est.period_s >= sc.physics_period_s, source, "estimator.period_s",
+             f"must be >= physics_period_s ({_fmt(sc.physics_period_s)}), got {_fmt(est.period_s)}")
+    _require(est.speed_source in SPEED_SOURCES, source, "estimator.speed_source",
+             f"must be one of {', '.join(SPEED_SOURCES)}, got {est.speed_source!r}")
+    _require(est.min_speed_mps >= 0, source, "estimator.min_speed_mps",
+             f"must be >= 0, got {_fmt(est.min_speed_mps)}")
+
+    c = sc.command
+    _require(c.mode in COMMAND_MODES, source, "command.mode",
+             f"must be one of {', '.join(COMMAND_MODES)}, got {c.mode!r}")
+    if c.mode == "torque_profile":
+        _require(len(c.torque_profile) > 0, source, "command.torque_profile",
+                 "needs at least one breakpoint")
+        last = -math.inf
+        for i, bp in enumerate(c.torque_profile):
+            _require(bp.t_s > last, source, f"command.torque_profile[{i}].t_s",
+                     f"breakpoint times must increase, got {_fmt(bp.t_s)} after {_fmt(last)}")
+            last = bp.t_s
+
+
+# --------------------------------------------------------------------------
+# Public entry points
+# --------------------------------------------------------------------------
+
+
+def resolve_path(sc: Scenario, path: str) -> Path:
+    p = Path(path)
+    return p if p.is_absolute() else Path(sc.source_dir) / p
+
+
+def load_scenario(path, overrides: typing.Sequence[str] = ()) -> Scenario:
+    """Loads, overrides and validates a scenario file.
+
+    Raises ScenarioError (one line: file, key path, problem) for anything
+    that would make the run meaningless.
+    """
+    from pydrake.common.yaml import yaml_load_file
+
+    source = str(path)
+    p = Path(path)
+    if not p.is_file():
+        raise ScenarioError(source, "", "no such scenario file")
+    try:
+        raw = yaml_load_file(str(p))
+    except Exception as err:  # YAML syntax errors come from PyYAML
+        first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+        raise ScenarioError(source, "", f"not valid YAML: {first}") from None
+    if raw is None:
+        raw = {}
+    return scenario_from_raw(raw, source, str(p.resolve().parent), overrides)
+
+
+def scenario_from_raw(raw: dict, source: str, source_dir: str = ".",
+                      overrides: typing.Sequence[str] = ()) -> Scenario:
+    _check_raw(raw, Scenario, "", source)
+    for assignment in overrides:
+        apply_override(raw, assignment, source)
+    _check_raw(raw, Scenario, "", source)
+    try:
+        sc = yaml_load_typed(schema=Scenario, data=yaml_dump(raw) if raw else "{}")
+    except Exception as err:  # should not happen after _check_raw
+        raise ScenarioError(source, "", f"cannot load: {str(err).splitlines()[0]}") from None
+    sc.source_dir = source_dir
+    validate(sc, source)
+    return sc
+
+
+def dump_scenario(sc: Scenario) -> str:
+    """The fully resolved scenario as YAML (loads back to the same run)."""
+    text = yaml_dump_typed(sc)
+    return text

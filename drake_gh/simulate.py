@@ -1,0 +1,190 @@
+"""run_scenario(scenario) -> RunResult: simulate, collect the log, compute metrics.
+
+Also the atomic writers for a run's outputs (``log.csv``, ``metrics.json``,
+``scenario.yaml``, ``plot.png``): each file is written to a temporary name in
+the output folder and renamed, so an interrupted run never leaves a
+half-written file behind and an earlier run's files stay intact until
+replaced.
+"""
+
+import dataclasses
+import json
+import math
+import os
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from pydrake.systems.analysis import Simulator
+
+from drake_gh.closed_loop import ClosedLoop, build_closed_loop
+from drake_gh.metrics import compute_metrics
+from drake_gh.plant.layout import ContactIndex, GroundIndex, StateIndex
+from drake_gh.plant.vehicle import WHEEL_NAMES
+from drake_gh.scenario import Scenario, dump_scenario, resolve_path
+
+
+class SimulationError(RuntimeError):
+    """Numerical trouble during a run (non-finite state), with the time."""
+
+
+# Documented columns of log.csv, in order (README, "Outputs").
+LOG_COLUMNS = (
+    ["t", "x", "y", "theta", "vx", "vy", "omega_z"]
+    + [f"w_{n}" for n in WHEEL_NAMES]
+    + ["tau_l", "tau_r", "pitch", "roll", "pitch_imu", "roll_imu", "grade_pct", "soil"]
+    + [f"F_lon_{n}" for n in WHEEL_NAMES]
+    + [f"F_lat_{n}" for n in WHEEL_NAMES]
+    + ["F_max"] + [f"F_max_{n}" for n in WHEEL_NAMES]
+    + [f"slip_{n}" for n in WHEEL_NAMES]
+    + ["tau_slope_l", "tau_slope_r"]
+)
+
+
+@dataclasses.dataclass
+class RunResult:
+    scenario: Scenario
+    log: dict            # column name -> np.ndarray, LOG_COLUMNS order
+    metrics: dict
+    wall_time_s: float
+    loop: ClosedLoop
+
+
+def _collect_log(loop: ClosedLoop, context) -> dict:
+    logs = {k: s.FindLog(context) for k, s in loop.loggers.items()}
+    t = logs["state"].sample_times()
+    n = len(t)
+    data = {k: v.data()[:, :n] for k, v in logs.items()}
+    st, gr, co = data["state"], data["ground"], data["contact"]
+    th = st[StateIndex.THETA]
+    c, s = np.cos(th), np.sin(th)
+    vxw, vyw = st[StateIndex.VX], st[StateIndex.VY]
+    col = {"t": t, "x": st[StateIndex.X], "y": st[StateIndex.Y], "theta": th,
+           "vx": c * vxw + s * vyw, "vy": -s * vxw + c * vyw, "omega_z": st[StateIndex.OMEGA]}
+    for i, name in enumerate(WHEEL_NAMES):
+        col[f"w_{name}"] = data["w"][i]
+    col["tau_l"], col["tau_r"] = data["tau"][0], data["tau"][1]
+    col["pitch"], col["roll"] = gr[GroundIndex.PITCH], gr[GroundIndex.ROLL]
+    col["pitch_imu"], col["roll_imu"] = data["tilt"][0], data["tilt"][1]
+    col["grade_pct"], col["soil"] = gr[GroundIndex.GRADE_PCT], gr[GroundIndex.SOIL]
+    for i, name in enumerate(WHEEL_NAMES):
+        col[f"F_lon_{name}"] = co[ContactIndex.F_LON + i]
+    for i, name in enumerate(WHEEL_NAMES):
+        col[f"F_lat_{name}"] = co[ContactIndex.F_LAT + i]
+    col["F_max"] = co[ContactIndex.F_MAX:ContactIndex.F_MAX + 4].min(axis=0)
+    for i, name in enumerate(WHEEL_NAMES):
+        col[f"F_max_{name}"] = co[ContactIndex.F_MAX + i]
+    for i, name in enumerate(WHEEL_NAMES):
+        col[f"slip_{name}"] = co[ContactIndex.SLIP + i]
+    col["tau_slope_l"], col["tau_slope_r"] = data["tau_slope"][0], data["tau_slope"][1]
+    return {k: np.asarray(col[k], float) for k in LOG_COLUMNS}
+
+
+def run_scenario(scenario: Scenario, progress: bool = False, loop: ClosedLoop | None = None,
+                 chunk_s: float = 1.0) -> RunResult:
+    """Simulates the scenario from its initial pose for its duration.
+
+    Raises SimulationError if the state becomes non-finite.
+    """
+    loop = loop or build_closed_loop(scenario)
+    simulator = Simulator(loop.diagram)
+    context = simulator.get_mutable_context()
+    p = scenario.initial_pose
+    loop.plant.set_initial_conditions(
+        loop.diagram.GetMutableSubsystemContext(loop.plant, context),
+        p.x_m, p.y_m, math.radians(p.heading_deg))
+    plant_ctx = loop.diagram.GetSubsystemContext(loop.plant, context)
+    state_port = loop.plant.GetOutputPort("state")
+    w_port = loop.plant.GetOutputPort("w")
+
+    t_end = scenario.duration_s
+    wall0 = time.perf_counter()
+    simulator.Initialize()
+    last_print = wall0
+    t = 0.0
+    while t < t_end - 1e-12:
+        t = min(t + chunk_s, t_end)
+        simulator.AdvanceTo(t)
+        x = np.concatenate([state_port.Eval(plant_ctx), w_port.Eval(plant_ctx)])
+        if not np.all(np.isfinite(x)):
+            raise SimulationError(f"non-finite plant state at t = {context.get_time():.3f} s")
+        now = time.perf_counter()
+        if progress and now - last_print > 2.0:
+            rtf = t / (now - wall0)
+            print(f"  {scenario.name}: {t:6.1f} / {t_end:.1f} s simulated ({rtf:.0f}x real time)",
+                  file=sys.stderr, flush=True)
+            last_print = now
+    wall = time.perf_counter() - wall0
+    log = _collect_log(loop, context)
+    metrics = compute_metrics(log, scenario, loop.vehicle)
+    metrics["run"] = {
+        "simulated_s": t_end,
+        "wall_time_s": round(wall, 4),
+        "real_time_factor": round(t_end / wall, 2) if wall > 0 else None,
+        "physics_steps": int(round(t_end / scenario.physics_period_s)),
+    }
+    return RunResult(scenario, log, metrics, wall, loop)
+
+
+# --------------------------------------------------------------------------
+# Atomic writers
+# --------------------------------------------------------------------------
+
+
+def _atomic_write(path: Path, write) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def write_text(path: Path, text: str) -> None:
+    def w(tmp):
+        with open(tmp, "w") as f:
+            f.write(text)
+    _atomic_write(Path(path), w)
+
+
+def write_log_csv(path: Path, log: dict) -> None:
+    names = list(log)
+    table = np.column_stack([log[k] for k in names])
+
+    def w(tmp):
+        with open(tmp, "w") as f:
+            f.write(",".join(names) + "\n")
+            np.savetxt(f, table, delimiter=",", fmt="%.9g")
+    _atomic_write(Path(path), w)
+
+
+def resolved_scenario_yaml(sc: Scenario) -> str:
+    """The scenario as run, with relative file paths made absolute."""
+    e = sc.terrain.elevation
+    if e.kind == "image" and e.image_path:
+        absolute = str(resolve_path(sc, e.image_path).resolve())
+        sc = dataclasses.replace(sc, terrain=dataclasses.replace(
+            sc.terrain, elevation=dataclasses.replace(e, image_path=absolute)))
+    return dump_scenario(sc)
+
+
+def write_outputs(result: RunResult, out_dir, plot: bool = True) -> list:
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    write_log_csv(out / "log.csv", result.log)
+    write_text(out / "metrics.json", json.dumps(result.metrics, indent=2, sort_keys=False) + "\n")
+    write_text(out / "scenario.yaml", resolved_scenario_yaml(result.scenario))
+    files = ["log.csv", "metrics.json", "scenario.yaml"]
+    if plot:
+        from drake_gh.viz.plots import plot_run
+
+        _atomic_write(out / "plot.png", lambda tmp: plot_run(result, tmp))
+        files.append("plot.png")
+    return [out / f for f in files]

@@ -1,0 +1,502 @@
+"""Ground elevation sources behind one interface.
+
+Every source gives the terrain height z(x, y) [m] in world coordinates:
+
+* ``height(x, y)``  -- scalar, plain Python floats and :mod:`math` only; the plant
+  calls it for four wheels every physics step, so it allocates nothing.
+* ``heights(xs, ys)`` -- the same values for numpy arrays (broadcast together),
+  for maps and plots.
+* ``gradient(x, y)`` -- (dz/dx, dz/dy) at a point.
+* ``max_grade_pct`` -- an upper bound (or, for an image, the exact maximum) of
+  ``100 * |grad z|`` over the source's domain.
+
+Grade convention (SPEC section 3): grade [%] = 100 * tan(phi), phi the slope angle.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+
+__all__ = [
+    "ElevationImageError",
+    "ElevationSource",
+    "FlatElevation",
+    "RampElevation",
+    "ProceduralElevation",
+    "ImageElevation",
+]
+
+
+class ElevationImageError(ValueError):
+    """An MVSim elevation image that cannot be used (missing, unreadable, not grayscale...)."""
+
+
+class ElevationSource:
+    """Base class: terrain height z(x, y) in world metres."""
+
+    #: Upper bound of 100*|grad z| over the domain [%].
+    max_grade_pct: float = 0.0
+
+    def height(self, x: float, y: float) -> float:
+        raise NotImplementedError
+
+    def heights(self, xs, ys) -> np.ndarray:
+        """Vectorised heights; ``xs`` and ``ys`` are broadcast together.
+
+        Generic fallback (a Python loop over ``height``); sources override it.
+        """
+        bx, by = np.broadcast_arrays(np.asarray(xs, dtype=float), np.asarray(ys, dtype=float))
+        out = np.empty(bx.shape, dtype=float)
+        h = self.height
+        for idx in np.ndindex(bx.shape):
+            out[idx] = h(float(bx[idx]), float(by[idx]))
+        return out
+
+    def gradient(self, x: float, y: float, step_m: float = 1e-4) -> tuple[float, float]:
+        """(dz/dx, dz/dy); generic central difference, exact in the subclasses that override it."""
+        h = self.height
+        d = 2.0 * step_m
+        return (
+            (h(x + step_m, y) - h(x - step_m, y)) / d,
+            (h(x, y + step_m) - h(x, y - step_m)) / d,
+        )
+
+    def grade_pct(self, x: float, y: float) -> float:
+        """Local grade magnitude 100*|grad z| [%]."""
+        gx, gy = self.gradient(x, y)
+        return 100.0 * math.hypot(gx, gy)
+
+
+def _broadcast(xs, ys) -> tuple[np.ndarray, np.ndarray]:
+    return np.broadcast_arrays(np.asarray(xs, dtype=float), np.asarray(ys, dtype=float))
+
+
+class FlatElevation(ElevationSource):
+    """Horizontal ground at a constant height."""
+
+    def __init__(self, height_m: float = 0.0):
+        h = float(height_m)
+        if not math.isfinite(h):
+            raise ValueError(f"FlatElevation: height_m must be finite, got {height_m!r}")
+        self.height_m = h
+        self.max_grade_pct = 0.0
+
+    def height(self, x: float, y: float) -> float:
+        return self.height_m
+
+    def heights(self, xs, ys) -> np.ndarray:
+        bx, _ = _broadcast(xs, ys)
+        return np.full(bx.shape, self.height_m)
+
+    def gradient(self, x: float, y: float, step_m: float = 1e-4) -> tuple[float, float]:
+        return (0.0, 0.0)
+
+    def __repr__(self) -> str:
+        return f"FlatElevation(height_m={self.height_m!r})"
+
+
+class RampElevation(ElevationSource):
+    """Constant-grade plane, for identification runs.
+
+    ``z = tan(phi) * ((x - x0) cos a + (y - y0) sin a)`` with ``grade_pct = 100 tan(phi)``
+    and ``a = uphill_heading_deg`` the uphill direction in the world xy plane (0 = +x,
+    90 = +y). The plane passes through z = 0 at ``(origin_x_m, origin_y_m)``. A negative
+    grade is a downhill ramp along ``a``.
+    """
+
+    def __init__(
+        self,
+        grade_pct: float,
+        uphill_heading_deg: float = 90.0,
+        origin_x_m: float = 0.0,
+        origin_y_m: float = 0.0,
+    ):
+        values = (grade_pct, uphill_heading_deg, origin_x_m, origin_y_m)
+        if not all(math.isfinite(float(v)) for v in values):
+            raise ValueError(f"RampElevation: parameters must be finite, got {values!r}")
+        self.grade_pct_value = float(grade_pct)
+        self.uphill_heading_deg = float(uphill_heading_deg)
+        self.origin_x_m = float(origin_x_m)
+        self.origin_y_m = float(origin_y_m)
+        t = self.grade_pct_value / 100.0
+        a = math.radians(self.uphill_heading_deg)
+        self._gx = t * math.cos(a)
+        self._gy = t * math.sin(a)
+        self._c0 = -(self._gx * self.origin_x_m + self._gy * self.origin_y_m)
+        self.max_grade_pct = abs(self.grade_pct_value)
+
+    @property
+    def slope_angle_rad(self) -> float:
+        """phi = atan(grade/100) (signed)."""
+        return math.atan(self.grade_pct_value / 100.0)
+
+    def height(self, x: float, y: float) -> float:
+        return self._gx * x + self._gy * y + self._c0
+
+    def heights(self, xs, ys) -> np.ndarray:
+        bx, by = _broadcast(xs, ys)
+        return self._gx * bx + self._gy * by + self._c0
+
+    def gradient(self, x: float, y: float, step_m: float = 1e-4) -> tuple[float, float]:
+        return (self._gx, self._gy)
+
+    def __repr__(self) -> str:
+        return (
+            f"RampElevation(grade_pct={self.grade_pct_value!r}, "
+            f"uphill_heading_deg={self.uphill_heading_deg!r}, "
+            f"origin_x_m={self.origin_x_m!r}, origin_y_m={self.origin_y_m!r})"
+        )
+
+
+class ProceduralElevation(ElevationSource):
+    """Smooth random terrain with a hard grade cap.
+
+    ``z(x, y) = sum_k A_k sin(kx_k x + ky_k y + p_k)``, ``n_modes`` plane waves with
+
+    * directions ``theta_k`` uniform in [0, 2 pi),
+    * wavelengths ``lambda_k = wavelength_m * 2**u_k``, ``u_k`` uniform in [-0.5, 0.5]
+      (spread over one octave around ``wavelength_m``),
+    * phases ``p_k`` uniform in [0, 2 pi),
+
+    all drawn from ``numpy.random.default_rng(seed)`` in that order, so a seed always
+    gives the same field. Wave k has gradient ``A_k (2 pi / lambda_k) cos(...) e_k``, so
+    ``|grad z| <= sum_k A_k 2 pi / lambda_k`` everywhere. Each mode gets an equal share of
+    that bound, ``A_k = (grade_cap_pct / 100) * lambda_k / (2 pi n_modes)``, which makes
+    the bound equal ``grade_cap_pct / 100`` exactly: the grade never exceeds the cap
+    anywhere (the actual maximum is somewhat lower, because the modes never all peak in
+    the same direction at once). The field has zero mean and peak height at most
+    ``sum_k A_k``.
+    """
+
+    def __init__(self, seed: int, grade_cap_pct: float, wavelength_m: float = 6.0, n_modes: int = 6):
+        if not (math.isfinite(grade_cap_pct) and grade_cap_pct >= 0.0):
+            raise ValueError(f"ProceduralElevation: grade_cap_pct must be >= 0, got {grade_cap_pct!r}")
+        if not (math.isfinite(wavelength_m) and wavelength_m > 0.0):
+            raise ValueError(f"ProceduralElevation: wavelength_m must be > 0, got {wavelength_m!r}")
+        if int(n_modes) != n_modes or n_modes < 1:
+            raise ValueError(f"ProceduralElevation: n_modes must be a positive integer, got {n_modes!r}")
+        self.seed = int(seed)
+        self.grade_cap_pct = float(grade_cap_pct)
+        self.wavelength_m = float(wavelength_m)
+        self.n_modes = int(n_modes)
+
+        rng = np.random.default_rng(self.seed)
+        n = self.n_modes
+        theta = rng.uniform(0.0, 2.0 * math.pi, n)
+        lam = self.wavelength_m * np.power(2.0, rng.uniform(-0.5, 0.5, n))
+        phase = rng.uniform(0.0, 2.0 * math.pi, n)
+        knorm = 2.0 * math.pi / lam
+        amp = (self.grade_cap_pct / 100.0) / (knorm * n)
+
+        self.wavelengths_m = lam
+        self.directions_rad = theta
+        self.phases_rad = phase
+        self.amplitudes_m = amp
+        self._kx = knorm * np.cos(theta)
+        self._ky = knorm * np.sin(theta)
+        # Scalar path: tuples of Python floats.
+        self._modes = tuple(
+            (float(a), float(kx), float(ky), float(p))
+            for a, kx, ky, p in zip(amp, self._kx, self._ky, phase)
+        )
+        self.max_grade_pct = self.grade_cap_pct
+
+    @property
+    def gradient_bound(self) -> float:
+        """sum_k A_k 2 pi / lambda_k (= grade_cap_pct / 100)."""
+        return float(np.sum(self.amplitudes_m * 2.0 * math.pi / self.wavelengths_m))
+
+    def height(self, x: float, y: float) -> float:
+        sin = math.sin
+        z = 0.0
+        for a, kx, ky, p in self._modes:
+            z += a * sin(kx * x + ky * y + p)
+        return z
+
+    def heights(self, xs, ys) -> np.ndarray:
+        bx, by = _broadcast(xs, ys)
+        z = np.zeros(bx.shape)
+        for a, kx, ky, p in self._modes:
+            z += a * np.sin(kx * bx + ky * by + p)
+        return z
+
+    def gradient(self, x: float, y: float, step_m: float = 1e-4) -> tuple[float, float]:
+        cos = math.cos
+        gx = 0.0
+        gy = 0.0
+        for a, kx, ky, p in self._modes:
+            c = a * cos(kx * x + ky * y + p)
+            gx += c * kx
+            gy += c * ky
+        return (gx, gy)
+
+    def gradients(self, xs, ys) -> tuple[np.ndarray, np.ndarray]:
+        """Vectorised analytic gradient (dz/dx, dz/dy)."""
+        bx, by = _broadcast(xs, ys)
+        gx = np.zeros(bx.shape)
+        gy = np.zeros(bx.shape)
+        for a, kx, ky, p in self._modes:
+            c = a * np.cos(kx * bx + ky * by + p)
+            gx += c * kx
+            gy += c * ky
+        return gx, gy
+
+    def __repr__(self) -> str:
+        return (
+            f"ProceduralElevation(seed={self.seed!r}, grade_cap_pct={self.grade_cap_pct!r}, "
+            f"wavelength_m={self.wavelength_m!r}, n_modes={self.n_modes!r})"
+        )
+
+
+# PIL modes holding one channel. Everything else ('RGB', 'RGBA', 'P', 'LA', 'CMYK', ...)
+# is rejected, even when its channels happen to be equal.
+_SINGLE_CHANNEL_MODES = frozenset({"1", "L", "I", "F", "I;16", "I;16L", "I;16B", "I;16N"})
+
+
+class ImageElevation(ElevationSource):
+    """MVSim elevation map from a grayscale image (``<element class='elevation_map'>``).
+
+    Conventions, as MVSim implements them (``ElevationMap::loadConfigFrom`` and
+    ``ElevationMap::getElevationAt`` in ``modules/simulator/src/WorldElements/ElevationMap.cpp``
+    of MRPT/mvsim, with ``mrpt::img::CImage::getAsMatrix``):
+
+    * **Axes.** MVSim turns the image into a matrix ``M(r, c)`` with ``r`` the image row
+      (row 0 = the first row stored in the file, the *top* of the picture) and ``c`` the
+      image column. It then indexes that matrix as ``M(ix, iy)``: the matrix **row is the
+      world x index and the column is the world y index** (its source says
+      "rows => +X in the world; cols => +Y in the world"). So no image row is "the
+      smallest y": the top row is the smallest x, the leftmost column the smallest y,
+      and the picture is the map transposed (x down the image, y to the right). This
+      class does the same.
+    * **Nodes.** Each pixel is one grid node, with no half-pixel offset:
+      node (r, c) is at ``x = corner_min_x + r * resolution``,
+      ``y = corner_min_y + c * resolution``. The grid spans ``(rows - 1) * resolution``
+      by ``(cols - 1) * resolution`` (29.7 m, not 30 m, for the 100 px benchmark image at
+      0.3 m), and ``corner_min_x/y`` is the position of the first pixel's node.
+    * **Gray mapping.** MVSim normalises the gray levels, then rescales the image's own
+      **minimum..maximum** linearly onto ``[min_z, max_z]``; it does *not* map
+      0..(bit-depth max). So the darkest pixel of the image is ``min_z`` and the lightest
+      ``max_z`` whatever their gray values; this class does the same. (MVSim loads the file
+      through OpenCV's grayscale reader, which reduces a 16-bit image to 8 bits before
+      that rescaling; here 16-bit images keep their full resolution, so heights can
+      differ from MVSim's by up to one 8-bit step of the range.) A uniform image has no
+      min..max to rescale (MVSim would produce NaN) and is rejected.
+    * **Interpolation.** Two triangles per cell, split along the diagonal from node
+      (r, c) to (r+1, c+1). With ``u, v`` in [0, 1) the position inside the cell along
+      x and y: ``v >= u`` uses the triangle (00, 01, 11), otherwise (00, 10, 11)
+      (first index along x).
+    * **Outside the grid** MVSim reports "no elevation" (and leaves the vehicle's tilt as
+      it was); this class clamps the point onto the grid, i.e. extends the border values.
+
+    Errors: a missing or unreadable file, an image with more than one channel, an image
+    smaller than 2 x 2 pixels or a uniform one raise :class:`ElevationImageError`; so do
+    ``resolution_m <= 0`` and ``max_z_m < min_z_m``. ``max_z_m == min_z_m`` gives flat
+    ground at that height (MVSim refuses it).
+
+    ``max_grade_pct`` is the exact maximum grade of the triangle mesh.
+    """
+
+    def __init__(
+        self,
+        path,
+        resolution_m: float,
+        corner_min_x_m: float,
+        corner_min_y_m: float,
+        min_z_m: float,
+        max_z_m: float,
+    ):
+        self.path = Path(os.fspath(path))
+        p = str(self.path)
+        res = float(resolution_m)
+        if not (math.isfinite(res) and res > 0.0):
+            raise ElevationImageError(f"{p}: resolution must be > 0, got {resolution_m!r}")
+        for name, v in (
+            ("corner_min_x", corner_min_x_m),
+            ("corner_min_y", corner_min_y_m),
+            ("min_z", min_z_m),
+            ("max_z", max_z_m),
+        ):
+            if not math.isfinite(float(v)):
+                raise ElevationImageError(f"{p}: {name} must be finite, got {v!r}")
+        if float(max_z_m) < float(min_z_m):
+            raise ElevationImageError(f"{p}: max_z {max_z_m!r} is below min_z {min_z_m!r}")
+
+        gray = _read_gray(self.path)
+        n_x, n_y = gray.shape  # image rows -> x, image columns -> y
+        if n_x < 2 or n_y < 2:
+            raise ElevationImageError(f"{p}: image is {n_y}x{n_x} px, needs at least 2x2")
+        vmin = float(gray.min())
+        vmax = float(gray.max())
+        if not vmax > vmin:
+            raise ElevationImageError(
+                f"{p}: image is uniform (gray {vmin:g} everywhere), min..max scaling undefined"
+            )
+
+        self.resolution_m = res
+        self.corner_min_x_m = float(corner_min_x_m)
+        self.corner_min_y_m = float(corner_min_y_m)
+        self.min_z_m = float(min_z_m)
+        self.max_z_m = float(max_z_m)
+        self.gray_min = vmin
+        self.gray_max = vmax
+        self.n_x = n_x
+        self.n_y = n_y
+        self.x_max_m = self.corner_min_x_m + (n_x - 1) * res
+        self.y_max_m = self.corner_min_y_m + (n_y - 1) * res
+
+        #: Node heights, shape (n_x, n_y): z_nodes[i, j] at (corner_x + i res, corner_y + j res).
+        self.z_nodes = self.min_z_m + (gray - vmin) * ((self.max_z_m - self.min_z_m) / (vmax - vmin))
+        self.z_nodes.setflags(write=False)
+
+        # Scalar path: a flat list of Python floats, row-major (index i * n_y + j).
+        self._z = self.z_nodes.ravel().tolist()
+        self._inv_res = 1.0 / res
+        self._umax = float(n_x - 1)
+        self._vmax = float(n_y - 1)
+        self._imax = n_x - 2
+        self._jmax = n_y - 2
+
+        # Exact maximum grade of the triangle mesh (each triangle is a plane).
+        z = self.z_nodes
+        z00, z01, z10, z11 = z[:-1, :-1], z[:-1, 1:], z[1:, :-1], z[1:, 1:]
+        upper = np.hypot(z11 - z01, z01 - z00)  # triangle (00, 01, 11)
+        lower = np.hypot(z10 - z00, z11 - z10)  # triangle (00, 10, 11)
+        self.max_grade_pct = float(100.0 * max(upper.max(), lower.max()) / res)
+
+    @property
+    def nodes_x_m(self) -> np.ndarray:
+        """World x of the grid nodes (one per image row)."""
+        return self.corner_min_x_m + self.resolution_m * np.arange(self.n_x)
+
+    @property
+    def nodes_y_m(self) -> np.ndarray:
+        """World y of the grid nodes (one per image column)."""
+        return self.corner_min_y_m + self.resolution_m * np.arange(self.n_y)
+
+    @property
+    def extent_m(self) -> tuple[float, float, float, float]:
+        """(x_min, x_max, y_min, y_max) of the grid nodes."""
+        return (self.corner_min_x_m, self.x_max_m, self.corner_min_y_m, self.y_max_m)
+
+    def _cell(self, x: float, y: float):
+        u = (x - self.corner_min_x_m) * self._inv_res
+        v = (y - self.corner_min_y_m) * self._inv_res
+        if u < 0.0:
+            u = 0.0
+        elif u > self._umax:
+            u = self._umax
+        if v < 0.0:
+            v = 0.0
+        elif v > self._vmax:
+            v = self._vmax
+        i = int(u)
+        j = int(v)
+        if i > self._imax:
+            i = self._imax
+        if j > self._jmax:
+            j = self._jmax
+        return i, j, u - i, v - j
+
+    def height(self, x: float, y: float) -> float:
+        u = (x - self.corner_min_x_m) * self._inv_res
+        v = (y - self.corner_min_y_m) * self._inv_res
+        if u < 0.0:
+            u = 0.0
+        elif u > self._umax:
+            u = self._umax
+        if v < 0.0:
+            v = 0.0
+        elif v > self._vmax:
+            v = self._vmax
+        i = int(u)
+        j = int(v)
+        if i > self._imax:
+            i = self._imax
+        if j > self._jmax:
+            j = self._jmax
+        u -= i
+        v -= j
+        z = self._z
+        n = self.n_y
+        k = i * n + j
+        z00 = z[k]
+        if v >= u:
+            z01 = z[k + 1]
+            return z00 + u * (z[k + n + 1] - z01) + v * (z01 - z00)
+        z10 = z[k + n]
+        return z00 + u * (z10 - z00) + v * (z[k + n + 1] - z10)
+
+    def heights(self, xs, ys) -> np.ndarray:
+        bx, by = _broadcast(xs, ys)
+        u = np.clip((bx - self.corner_min_x_m) * self._inv_res, 0.0, self._umax)
+        v = np.clip((by - self.corner_min_y_m) * self._inv_res, 0.0, self._vmax)
+        i = np.minimum(u.astype(np.intp), self._imax)
+        j = np.minimum(v.astype(np.intp), self._jmax)
+        u = u - i
+        v = v - j
+        z = self.z_nodes
+        z00 = z[i, j]
+        z01 = z[i, j + 1]
+        z10 = z[i + 1, j]
+        z11 = z[i + 1, j + 1]
+        upper = z00 + u * (z11 - z01) + v * (z01 - z00)
+        lower = z00 + u * (z10 - z00) + v * (z11 - z10)
+        return np.where(v >= u, upper, lower)
+
+    def gradient(self, x: float, y: float, step_m: float = 1e-4) -> tuple[float, float]:
+        """Gradient of the triangle containing the (clamped) point; zero across a clamped axis."""
+        u = (x - self.corner_min_x_m) * self._inv_res
+        v = (y - self.corner_min_y_m) * self._inv_res
+        i, j, fu, fv = self._cell(x, y)
+        z = self.z_nodes
+        z00, z01, z10, z11 = z[i, j], z[i, j + 1], z[i + 1, j], z[i + 1, j + 1]
+        if fv >= fu:
+            a, b = z11 - z01, z01 - z00
+        else:
+            a, b = z10 - z00, z11 - z10
+        if u < 0.0 or u > self._umax:
+            a = 0.0
+        if v < 0.0 or v > self._vmax:
+            b = 0.0
+        return (float(a) * self._inv_res, float(b) * self._inv_res)
+
+    def __repr__(self) -> str:
+        return (
+            f"ImageElevation({str(self.path)!r}, resolution_m={self.resolution_m!r}, "
+            f"corner_min_x_m={self.corner_min_x_m!r}, corner_min_y_m={self.corner_min_y_m!r}, "
+            f"min_z_m={self.min_z_m!r}, max_z_m={self.max_z_m!r})"
+        )
+
+
+def _read_gray(path: Path) -> np.ndarray:
+    """Read a single-channel image as a float64 array (rows, cols) of its raw gray levels."""
+    from PIL import Image, UnidentifiedImageError
+
+    p = str(path)
+    if not path.exists():
+        raise ElevationImageError(f"{p}: no such file")
+    if not path.is_file():
+        raise ElevationImageError(f"{p}: not a regular file")
+    try:
+        with Image.open(path) as im:
+            mode = im.mode
+            if mode not in _SINGLE_CHANNEL_MODES:
+                bands = len(im.getbands())
+                raise ElevationImageError(
+                    f"{p}: image mode {mode!r} ({bands} channel{'s' if bands != 1 else ''}) "
+                    "is not single-channel grayscale"
+                )
+            im.load()
+            arr = np.array(im)
+    except ElevationImageError:
+        raise
+    except (UnidentifiedImageError, OSError, SyntaxError, ValueError) as exc:
+        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise ElevationImageError(f"{p}: cannot read image ({msg})") from None
+    if arr.ndim != 2:
+        raise ElevationImageError(f"{p}: image data has shape {arr.shape}, not single-channel")
+    return arr.astype(np.float64)

@@ -1,0 +1,188 @@
+"""Greenhouse geometry: tomato crop rows and the aisles between them.
+
+Mirrors the ``<!-- Plants -->`` section of the benchmark MVSim world
+(``greenhouse_control.world.xml``): for each crop row k = 0..4, four plant lines are
+laid out, in this order,
+
+* south block, west line: 15 plants at ``x = 3.4 + 4k + J``, ``y = 1.5 + i * 11/15 + J``
+* south block, east line: 15 plants at ``x = 4.6 + 4k + J``, same y
+* north block, west line: 10 plants at ``x = 3.4 + 4k + J``, ``y = 15.2 + i * 6/10 + J``
+* north block, east line: 10 plants at ``x = 4.6 + 4k + J``, same y
+
+with ``J = rand() * 0.35`` drawn afresh for every coordinate (x first, then y), so each
+plant is pushed by [0, 0.35) m towards +x and +y; 250 plants in all. The jitter here
+comes from ``numpy.random.default_rng(seed)``; it cannot reproduce MVSim's own random
+sequence, only its distribution.
+
+Aisle k (k = 0..4) is the open strip west of crop row k, nominally centred at
+``x = 2.1 + 4k`` (SPEC section 3; the benchmark robot starts at (10.1, 3.0) in aisle 2).
+Between the two blocks, 12.5 < y < 15.2, lies the open cross-aisle on the concrete band.
+
+All distances are to plant *centres*; the MVSim collision box of a ``plant_tomato``
+is 1.0 m x 1.0 m around its centre, and foliage width is not modelled here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["GreenhouseLayout", "Greenhouse", "benchmark_start_pose"]
+
+
+def benchmark_start_pose() -> tuple[float, float, float]:
+    """(x [m], y [m], heading [deg]) of the benchmark robot: (10.1, 3.0, 90)."""
+    return (10.1, 3.0, 90.0)
+
+
+@dataclass
+class GreenhouseLayout:
+    """Parameters of the crop-row layout (defaults: the benchmark world)."""
+
+    n_aisles: int = 5  # crop rows = aisles (aisle k lies west of row k)
+    aisle_pitch_m: float = 4.0
+    row_x_m: tuple = (3.4, 4.6)  # west and east plant line of row 0
+    south_block_y_m: tuple = (1.5, 12.5)  # nominal y span; plants at y0 + i*(y1-y0)/n
+    north_block_y_m: tuple = (15.2, 21.2)
+    plant_jitter_m: float = 0.35  # each coordinate + U[0, jitter)
+    plants_south: int = 15  # plants per line in the south block
+    plants_north: int = 10  # plants per line in the north block
+    first_aisle_x_m: float = 2.1  # nominal centre of aisle 0
+
+    def __post_init__(self) -> None:
+        if int(self.n_aisles) != self.n_aisles or self.n_aisles < 1:
+            raise ValueError(f"n_aisles must be a positive integer, got {self.n_aisles!r}")
+        if not self.aisle_pitch_m > 0:
+            raise ValueError(f"aisle_pitch_m must be > 0, got {self.aisle_pitch_m!r}")
+        if len(self.row_x_m) != 2 or not self.row_x_m[0] < self.row_x_m[1]:
+            raise ValueError(f"row_x_m must be (west, east) with west < east, got {self.row_x_m!r}")
+        for name in ("south_block_y_m", "north_block_y_m"):
+            y0, y1 = getattr(self, name)
+            if not y0 < y1:
+                raise ValueError(f"{name} must be (y0, y1) with y0 < y1, got {(y0, y1)!r}")
+        if self.plant_jitter_m < 0:
+            raise ValueError(f"plant_jitter_m must be >= 0, got {self.plant_jitter_m!r}")
+        for name in ("plants_south", "plants_north"):
+            n = getattr(self, name)
+            if int(n) != n or n < 1:
+                raise ValueError(f"{name} must be a positive integer, got {n!r}")
+
+    @property
+    def blocks(self) -> tuple[tuple[float, float, int], ...]:
+        """((y0, y1, plants per line), ...) for the south and north blocks."""
+        return (
+            (float(self.south_block_y_m[0]), float(self.south_block_y_m[1]), int(self.plants_south)),
+            (float(self.north_block_y_m[0]), float(self.north_block_y_m[1]), int(self.plants_north)),
+        )
+
+
+class Greenhouse:
+    """Crop rows (plant positions, conservative row lines) and aisle lookup."""
+
+    def __init__(self, layout: GreenhouseLayout | None = None, seed: int = 0):
+        self.layout = layout if layout is not None else GreenhouseLayout()
+        self.seed = int(seed)
+        lay = self.layout
+        rng = np.random.default_rng(self.seed)
+        jit = float(lay.plant_jitter_m)
+        pts: list[tuple[float, float]] = []
+        for k in range(int(lay.n_aisles)):
+            for y0, y1, n in lay.blocks:
+                pitch = (y1 - y0) / n
+                for line_x in lay.row_x_m:
+                    x_line = float(line_x) + k * lay.aisle_pitch_m
+                    for i in range(n):
+                        px = x_line + rng.random() * jit
+                        py = y0 + i * pitch + rng.random() * jit
+                        pts.append((px, py))
+        #: Jittered plant centres, shape (N, 2), in the XML's order.
+        self.plants = np.array(pts, dtype=float).reshape(-1, 2)
+        self.plants.setflags(write=False)
+
+    # ------------------------------------------------------------------ rows
+    def _west_line_x(self, k: int) -> float:
+        """Conservative x of row k's west line, as seen from aisle k (plants are at or east of it)."""
+        return float(self.layout.row_x_m[0]) + k * self.layout.aisle_pitch_m
+
+    def _east_line_x(self, k: int) -> float:
+        """Conservative x of row k's east line, as seen from aisle k+1 (plants are at or west of it)."""
+        return float(self.layout.row_x_m[1]) + k * self.layout.aisle_pitch_m + float(self.layout.plant_jitter_m)
+
+    def row_lines(self) -> list[tuple[tuple[float, float], tuple[float, float]]]:
+        """Every plant line as a segment ``((x, y0), (x, y1))``, per row and block.
+
+        Order: row k = 0..n-1, then south and north block, then west and east line.
+
+        The x of a segment is the bound of its jittered plant centres on the side facing
+        its aisle, so a clearance measured to the segment never overstates the clearance
+        to a plant: plants only move +x, so a west line (facing the aisle to its west)
+        sits at its nominal x (3.4 + 4k), and an east line (facing the aisle to its east)
+        at nominal + jitter (4.6 + 4k + 0.35). The y span is the nominal block
+        [y0, y1]; the plant centres lie in [y0, y0 + (n-1)(y1-y0)/n + jitter), inside it
+        as long as the jitter is below the plant pitch (0.35 < 0.6 m here).
+        """
+        out = []
+        for k in range(int(self.layout.n_aisles)):
+            for y0, y1, _n in self.layout.blocks:
+                xw = self._west_line_x(k)
+                xe = self._east_line_x(k)
+                out.append(((xw, y0), (xw, y1)))
+                out.append(((xe, y0), (xe, y1)))
+        return out
+
+    # --------------------------------------------------------------- aisles
+    def aisle_centres_x(self) -> list[float]:
+        """Nominal aisle centre lines, ``first_aisle_x + pitch * k`` (2.1 + 4k)."""
+        lay = self.layout
+        return [float(lay.first_aisle_x_m) + k * lay.aisle_pitch_m for k in range(int(lay.n_aisles))]
+
+    @property
+    def aisle_free_width_m(self) -> float:
+        """Free width between the plant lines flanking an aisle.
+
+        ``(3.4 + 4k) - (4.6 + 4(k-1) + 0.35) = pitch - (east - west) - jitter = 2.45 m``
+        for the benchmark layout (measured between plant centres).
+        """
+        lay = self.layout
+        return float(lay.aisle_pitch_m - (lay.row_x_m[1] - lay.row_x_m[0]) - lay.plant_jitter_m)
+
+    def aisle_bounds(self, x: float, y: float) -> tuple[float, float] | None:
+        """Free lateral interval ``(x_left, x_right)`` of the aisle containing (x, y).
+
+        ``x_left`` is the conservative east line of row k-1, ``x_right`` the west line of
+        row k (see :meth:`row_lines`), so for aisle k >= 1 the interval is
+        ``[0.95 + 4k, 3.4 + 4k]``, 2.45 m wide. Returned only where crop rows flank the
+        point on both sides: x within that interval (ends included) and y within a
+        block's nominal span. Returns None elsewhere: in the cross-aisle and the open
+        ground around the rows, inside a crop row, and in aisle 0, which has a crop row
+        only on its east side (the benchmark greenhouse has its west wall there).
+        """
+        lay = self.layout
+        in_block = False
+        for y0, y1, _n in lay.blocks:
+            if y0 <= y <= y1:
+                in_block = True
+                break
+        if not in_block:
+            return None
+        pitch = lay.aisle_pitch_m
+        # Aisle k spans [east line of row k-1, west line of row k].
+        k0 = int((x - (lay.row_x_m[1] + lay.plant_jitter_m)) // pitch) + 1
+        for k in (k0, k0 + 1):  # k0 + 1 catches a left edge rounded into the row before
+            if 1 <= k < int(lay.n_aisles):
+                x_left = self._east_line_x(k - 1)
+                x_right = self._west_line_x(k)
+                if x_left <= x <= x_right:
+                    return (x_left, x_right)
+        return None
+
+    def aisle_index(self, x: float, y: float) -> int | None:
+        """Index k of the flanked aisle containing (x, y), or None (see :meth:`aisle_bounds`)."""
+        b = self.aisle_bounds(x, y)
+        if b is None:
+            return None
+        return int(round((b[1] - self.layout.row_x_m[0]) / self.layout.aisle_pitch_m))
+
+    def __repr__(self) -> str:
+        return f"Greenhouse({self.layout!r}, seed={self.seed!r})"

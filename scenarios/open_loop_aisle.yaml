@@ -1,6 +1,6 @@
 # Open-loop plant on the benchmark aisle: the robot starts at (10.1, 3.0)
 # heading +y and drives up its aisle on a smooth procedural terrain whose
-# grade never exceeds 5 % (slopes on; see open_loop_aisle_mvsim.yaml for the
+# grade never exceeds 6 % (about 4 % along the aisle) (slopes on; see open_loop_aisle_mvsim.yaml for the
 # benchmark's own elevation image),
 # crossing compact sand (s=3) -> concrete (s=2) -> gravel sand (s=1) with a
 # constant 6 N m on every wheel.  No controller: the wheel speed follows the
@@ -16,9 +16,9 @@ robot:
 terrain:
   elevation:
     kind: procedural
-    grade_cap_pct: 5.0
+    grade_cap_pct: 6.0
     wavelength_m: 6.0
-    n_modes: 6
+    n_modes: 2
     seed: 7
 initial_pose: {x_m: 10.1, y_m: 3.0, heading_deg: 90.0}
 command:

@@ -45,6 +45,7 @@ class SlopeTorqueEstimator(LeafSystem):
         self._w_ref = self.DeclareVectorInputPort("w_ref", 2)
         tau = self.DeclareDiscreteState(2)
         self.DeclarePeriodicDiscreteUpdateEvent(config.period_s, 0.0, self._update)
+        self.DeclareForcedDiscreteUpdateEvent(self._update)  # CalcForcedDiscreteVariableUpdate
         self.DeclareStateOutputPort("tau_slope", tau)
 
     def estimate(self, pitch: float, soil: int, w_left: float, w_right: float,

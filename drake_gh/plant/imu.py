@@ -31,6 +31,7 @@ class Imu(LeafSystem):
         self._ground = self.DeclareVectorInputPort("ground", GroundIndex.SIZE)
         tilt = self.DeclareDiscreteState(2)
         self.DeclarePeriodicDiscreteUpdateEvent(config.period_s, 0.0, self._sample)
+        self.DeclareForcedDiscreteUpdateEvent(self._sample)  # CalcForcedDiscreteVariableUpdate
         self.DeclareInitializationDiscreteUpdateEvent(self._sample)
         self.DeclareStateOutputPort("tilt", tilt)
 

@@ -35,6 +35,7 @@ class VehicleDynamics(LeafSystem):
         body = self.DeclareDiscreteState(StateIndex.SIZE)
         spin = self.DeclareDiscreteState(N_WHEELS)
         self.DeclarePeriodicDiscreteUpdateEvent(period_s, 0.0, self._step)
+        self.DeclareForcedDiscreteUpdateEvent(self._step)  # CalcForcedDiscreteVariableUpdate
         self.DeclareStateOutputPort("state", body)
         self.DeclareStateOutputPort("w", spin)
         self.DeclareVectorOutputPort(

@@ -23,6 +23,7 @@ controllers.  Every system is stepped at the fixed physics period h.
 import math
 
 from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import Demultiplexer
 
 from drake_gh.plant.chassis import Chassis
 from drake_gh.plant.ground_probe import GroundProbe
@@ -51,7 +52,10 @@ class Plant(Diagram):
         if self.wiring == "fused":
             self.dynamics = b.AddNamedSystem(
                 "vehicle_dynamics", VehicleDynamics(self.friction, self.vehicle, h))
-            state, w, contact = (self.dynamics.GetOutputPort(n) for n in ("state", "w", "contact"))
+            split = b.AddNamedSystem("split", Demultiplexer([6, 4]))
+            b.Connect(self.dynamics.GetOutputPort("x"), split.get_input_port())
+            state, w = split.get_output_port(0), split.get_output_port(1)
+            contact = self.dynamics.GetOutputPort("contact")
             b.ExportInput(self.dynamics.GetInputPort("tau"), "tau")
             self.motors = self.chassis = None
         else:

@@ -21,9 +21,11 @@ from drake_gh.plant.wheel_motors import spin_update
 
 
 class VehicleDynamics(LeafSystem):
-    """Input ``tau`` (2: L, R); outputs ``state`` (6) and ``w`` (4), both
-    state (no feedthrough), and ``contact`` (ContactIndex) for the current
-    state and torque: the forces the next step will apply."""
+    """Input ``tau`` (2: L, R); outputs ``x`` = [state (6), w (4)] (the
+    state, no feedthrough; the plant splits it with a C++ Demultiplexer) and
+    ``contact`` (ContactIndex) for the current state and torque: the forces
+    the next step will apply.  One state vector, because every access to a
+    Drake vector from Python costs microseconds at 1 kHz."""
 
     def __init__(self, friction: TerrainFriction, vehicle: VehicleParams, period_s: float):
         super().__init__()
@@ -32,31 +34,26 @@ class VehicleDynamics(LeafSystem):
         self._chassis = ChassisStep(vehicle, period_s)
         self._k = period_s / vehicle.wheel_spin_inertia_kgm2
         self._tau = self.DeclareVectorInputPort("tau", 2)
-        body = self.DeclareDiscreteState(StateIndex.SIZE)
-        spin = self.DeclareDiscreteState(N_WHEELS)
+        x = self.DeclareDiscreteState(StateIndex.SIZE + N_WHEELS)
         self.DeclarePeriodicDiscreteUpdateEvent(period_s, 0.0, self._step)
         self.DeclareForcedDiscreteUpdateEvent(self._step)  # CalcForcedDiscreteVariableUpdate
-        self.DeclareStateOutputPort("state", body)
-        self.DeclareStateOutputPort("w", spin)
+        self.DeclareStateOutputPort("x", x)
         self.DeclareVectorOutputPort(
             "contact", ContactIndex.SIZE, self._calc_contact,
             prerequisites_of_calc={self.xd_ticket(),
                                    self.input_port_ticket(self._tau.get_index())})
 
     def _step(self, context, discrete_state):
-        state = context.get_discrete_state(0).value().tolist()
-        w = context.get_discrete_state(1).value().tolist()
+        x = context.get_discrete_state_vector().value().tolist()
+        state, w = x[:6], x[6:]
         tau = self._tau.Eval(context).tolist()
         contact = self._contact(w, state, tau)
-        discrete_state.set_value(0, self._chassis(state, contact))
-        discrete_state.set_value(1, spin_update(w, tau, contact, self._k))
+        discrete_state.set_value(self._chassis(state, contact)
+                                 + spin_update(w, tau, contact, self._k))
 
     def _calc_contact(self, context, output):
-        output.SetFromVector(self._contact(
-            context.get_discrete_state(1).value().tolist(),
-            context.get_discrete_state(0).value().tolist(),
-            self._tau.Eval(context).tolist()))
+        x = context.get_discrete_state_vector().value().tolist()
+        output.SetFromVector(self._contact(x[6:], x[:6], self._tau.Eval(context).tolist()))
 
     def set_state(self, context, state, w) -> None:
-        context.SetDiscreteState(0, list(state))
-        context.SetDiscreteState(1, list(w))
+        context.SetDiscreteState(list(state) + list(w))

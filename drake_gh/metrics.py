@@ -19,6 +19,58 @@ def sector_crossings(t: np.ndarray, soil: np.ndarray) -> list:
     return [{"t_s": round(float(t[i]), 4), "from": int(s[i - 1]), "to": int(s[i])} for i in idx]
 
 
+def tracking_metrics(log: dict, dt: float, wheel_radius_m: float) -> dict:
+    """Seed Table 4 and the benchmark's normalised indices (SPEC section 6).
+
+    e is the wheel-speed error against the raw reference, e = w_ref - w_side
+    [rad/s] (what the benchmark logs: setpoint - actual); the samples are the
+    log's, at the control period of the paper (0.01 s).
+
+    - seed: SAE = sum_k |e(k)|, SCI = sum_k |tau_m(k)|, per side;
+    - benchmark: e and u averaged over both sides, SAE_n = int |e|/3.2 dt,
+      SCI_n = int |u|/20 dt, J = SAE_n + SCI_n.
+    """
+    e_l, e_r = log["e_l"], log["e_r"]
+    u_l, u_r = log["tau_l"], log["tau_r"]
+    e = 0.5 * (e_l + e_r)
+    u = 0.5 * (u_l + u_r)
+    ef_l = log["w_ref_f_l"] - log["w_side_l"]
+    ef_r = log["w_ref_f_r"] - log["w_side_r"]
+    sae_n = float(np.sum(np.abs(e)) * dt / 3.2)
+    sci_n = float(np.sum(np.abs(u)) * dt / 20.0)
+    return {
+        "SAE_l": round(float(np.sum(np.abs(e_l))), 4),
+        "SAE_r": round(float(np.sum(np.abs(e_r))), 4),
+        "SCI_l": round(float(np.sum(np.abs(u_l))), 4),
+        "SCI_r": round(float(np.sum(np.abs(u_r))), 4),
+        "SAE_n": round(sae_n, 5),
+        "SCI_n": round(sci_n, 5),
+        "J": round(sae_n + sci_n, 5),
+        "SAE_n_filtered_ref": round(float(np.sum(np.abs(0.5 * (ef_l + ef_r))) * dt / 3.2), 5),
+        "speed_error_rms_mps": round(float(np.sqrt(np.mean((e * wheel_radius_m) ** 2))), 5),
+        "error_against": "raw reference (w_ref - w_side), rad/s",
+        "samples": int(len(e)),
+        "sample_period_s": dt,
+    }
+
+
+def mpc_metrics(log: dict) -> dict:
+    lat = log["lateral_error_m"]
+    solve = log["mpc_solve_time_s"]
+    step = log["mpc_step_time_s"]
+    return {
+        "lateral_error_rms_m": round(float(np.sqrt(np.mean(lat ** 2))), 5),
+        "lateral_error_max_m": round(float(np.max(np.abs(lat))), 5),
+        "heading_error_max_deg": round(math.degrees(float(np.max(np.abs(log["heading_error_rad"])))), 4),
+        "fallbacks": int(log["mpc_fallbacks"][-1]),
+        "solve_time_median_us": round(float(np.median(solve)) * 1e6, 1),
+        "solve_time_p99_us": round(float(np.percentile(solve, 99)) * 1e6, 1),
+        "step_time_median_us": round(float(np.median(step)) * 1e6, 1),
+        "step_time_p99_us": round(float(np.percentile(step, 99)) * 1e6, 1),
+        "time_sampling": "one MPC step per log sample (log period = MPC period by default)",
+    }
+
+
 def compute_metrics(log: dict, scenario: Scenario, vehicle: VehicleParams) -> dict:
     t = log["t"]
     dt = scenario.log_period_s
@@ -41,7 +93,7 @@ def compute_metrics(log: dict, scenario: Scenario, vehicle: VehicleParams) -> di
             "time_in_slip_s": round(float(np.count_nonzero(any_slip & m) * dt), 4),
         }
     theta = log["theta"]
-    return {
+    out = {
         "scenario": scenario.name,
         "payload_kg": scenario.robot.payload_kg,
         "final_pose": {"x_m": round(float(x[-1]), 4), "y_m": round(float(y[-1]), 4),
@@ -57,3 +109,12 @@ def compute_metrics(log: dict, scenario: Scenario, vehicle: VehicleParams) -> di
         "per_sector": per_sector,
         "sector_crossings": sector_crossings(t, log["soil"]),
     }
+    if "e_l" in log:
+        out["tracking"] = tracking_metrics(log, dt, vehicle.wheel_radius_m)
+    if "mpc_status" in log:
+        out["mpc"] = mpc_metrics(log)
+    if "beta" in log:
+        out["limits"] = {"beta_min": round(float(np.min(log["beta"])), 4),
+                         "v_max_min_mps": round(float(np.min(log["v_max_cmd"])), 4),
+                         "a_max_min_mps2": round(float(np.min(log["a_max_cmd"])), 4)}
+    return out

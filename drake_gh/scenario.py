@@ -190,13 +190,142 @@ class TorqueBreakpoint:
 
 
 @dataclass
+class TwistBreakpoint:
+    """Twist reference from t_s on (zero-order hold)."""
+
+    t_s: float = 0.0
+    v_mps: float = 0.0
+    omega_radps: float = 0.0
+
+
+@dataclass
+class ProfileConfig:
+    """Speed profile of the reference (twist_profile and mpc modes).
+
+    kind: ``step`` (0 before t_step_s, v_mps after: the paper's velocity
+    step), ``benchmark`` (the benchmark's command profile, SPEC section 7),
+    ``piecewise`` (``breakpoints``).
+    """
+
+    kind: str = "step"
+    t_step_s: float = 1.0
+    v_mps: float = 0.5
+    omega_radps: float = 0.0
+    breakpoints: list[TwistBreakpoint] = field(default_factory=list)
+
+
+@dataclass
+class PathConfig:
+    """Reference path of the MPC, from the initial pose.
+
+    kind: ``aisle`` (straight ahead for length_m) or ``serpentine`` (up the
+    aisle, a row-end U-turn into the next one, and back).
+    """
+
+    kind: str = "aisle"
+    length_m: float = 18.0
+    n_aisles: int = 2
+    turn_radius_m: float = 2.0
+
+
+@dataclass
 class CommandConfig:
-    """What drives the motors.  ``torque_profile``: open loop, per side."""
+    """What drives the robot.
+
+    mode: ``torque_profile`` (open loop, per side), ``twist_profile`` (PI
+    loops on wheel-speed references from ``profile``), ``mpc`` (the cascade:
+    MPC on ``path`` at the ``profile`` speed, PI inner loops).
+    """
 
     mode: str = "torque_profile"
     torque_profile: list[TorqueBreakpoint] = field(
         default_factory=lambda: [TorqueBreakpoint(0.0, 1.0, 1.0)]
     )
+    profile: ProfileConfig = field(default_factory=ProfileConfig)
+    path: PathConfig = field(default_factory=PathConfig)
+
+
+@dataclass
+class PiConfig:
+    """Inner PI loops, one per side (seed Table 2)."""
+
+    kp: float = 70.0
+    ki: float = 40.0
+    # Back-calculation gain; Table 2 gives K_aw = K_P/K_I.
+    k_aw: float = 1.75
+    anti_windup: bool = True
+    # Reference filter time constant; Table 2 gives tau_f = K_P/K_I; 0 = pass-through.
+    ref_filter_tau_s: float = 1.75
+    max_torque_nm: float = 25.0
+    # rad_per_s: the paper's design (default); m_per_s: MVSim's twist_pid.
+    error_unit: str = "rad_per_s"
+
+
+@dataclass
+class FeedforwardConfig:
+    """u_ff = K_ff(s, p) tau_slope added to the PI output."""
+
+    enabled: bool = False
+    # Gain-schedule file (relative to the scenario file).
+    gains_file: str = "gains/paper.yaml"
+    # >= 0: this K_ff on every soil instead of the file (1 = the ideal static
+    # feedforward of a torque disturbance at the plant input).
+    uniform_k_ff: float = -1.0
+    filter_tau_s: float = 0.0
+
+
+@dataclass
+class MpcConfig:
+    """Outer-loop MPC (seed Table 2, SPEC section 5)."""
+
+    period_s: float = 0.01
+    horizon: int = 5
+    q_diag: list[float] = field(default_factory=lambda: [50.0, 50.0, 50.0])
+    r_diag: list[float] = field(default_factory=lambda: [0.5, 1.0])
+    v_max_mps: float = 0.75
+    a_max_mps2: float = 2.0
+    omega_max_radps: float = 1.5
+    domega_max_radps2: float = 3.2
+    row_clearance_m: float = 0.5
+    solver: str = "osqp"
+    terminal_cost: str = "lqr"
+    terminal_speed_step_mps: float = 0.025
+    terminal_min_speed_mps: float = 0.05
+    eps_abs: float = 1e-5
+    eps_rel: float = 1e-5
+    projection_window_m: float = 1.0
+
+
+@dataclass
+class SectorPeak:
+    soil: int = 0
+    f_long_max_n: float = 0.0
+
+
+@dataclass
+class LimitsConfig:
+    """Adaptive MPC limits, beta = safety_factor F_rmax / F_long,max (seed 3.4).
+
+    mode ``offline``: F_long,max per sector from an earlier run without
+    limits (``peaks``, or ``offline_log`` = that run's log.csv; with neither,
+    the run first simulates itself without limits, the paper's way);
+    ``online``: from the current estimate, the traction one wheel needs to
+    accelerate at a_max on the IMU's slope.
+    """
+
+    enabled: bool = False
+    mode: str = "offline"
+    safety_factor: float = 0.9
+    offline_log: str = ""
+    peaks: list[SectorPeak] = field(default_factory=list)
+
+
+@dataclass
+class ControlConfig:
+    pi: PiConfig = field(default_factory=PiConfig)
+    feedforward: FeedforwardConfig = field(default_factory=FeedforwardConfig)
+    mpc: MpcConfig = field(default_factory=MpcConfig)
+    limits: LimitsConfig = field(default_factory=LimitsConfig)
 
 
 @dataclass
@@ -223,6 +352,7 @@ class Scenario:
     imu: ImuConfig = field(default_factory=ImuConfig)
     estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
     command: CommandConfig = field(default_factory=CommandConfig)
+    control: ControlConfig = field(default_factory=ControlConfig)
     # Folder of the scenario file (for relative paths); not part of the YAML.
     source_dir: typing.ClassVar[str] = "."
 
@@ -238,7 +368,12 @@ class Scenario:
 PLANT_WIRINGS = ("fused", "modular")
 ELEVATION_KINDS = ("flat", "ramp", "procedural", "image")
 OVERLAP_RULES = ("error", "first", "last")
-COMMAND_MODES = ("torque_profile",)
+COMMAND_MODES = ("torque_profile", "twist_profile", "mpc")
+PROFILE_KINDS = ("step", "benchmark", "piecewise")
+PATH_KINDS = ("aisle", "serpentine")
+ERROR_UNITS = ("rad_per_s", "m_per_s")
+LIMIT_MODES = ("offline", "online")
+SOLVERS = ("osqp", "clarabel")
 SPEED_SOURCES = ("measured", "reference")
 
 
@@ -519,6 +654,71 @@ def validate(sc: Scenario, source: str) -> None:
             _require(bp.t_s > last, source, f"command.torque_profile[{i}].t_s",
                      f"breakpoint times must increase, got {_fmt(bp.t_s)} after {_fmt(last)}")
             last = bp.t_s
+    pr = c.profile
+    _require(pr.kind in PROFILE_KINDS, source, "command.profile.kind",
+             f"must be one of {', '.join(PROFILE_KINDS)}, got {pr.kind!r}")
+    if pr.kind == "piecewise":
+        _require(len(pr.breakpoints) > 0, source, "command.profile.breakpoints",
+                 "needs at least one breakpoint")
+        last = -math.inf
+        for i, bp in enumerate(pr.breakpoints):
+            _require(bp.t_s > last, source, f"command.profile.breakpoints[{i}].t_s",
+                     f"breakpoint times must increase, got {_fmt(bp.t_s)} after {_fmt(last)}")
+            last = bp.t_s
+    pa = c.path
+    _require(pa.kind in PATH_KINDS, source, "command.path.kind",
+             f"must be one of {', '.join(PATH_KINDS)}, got {pa.kind!r}")
+    _require(pa.length_m > 0, source, "command.path.length_m", f"must be > 0, got {_fmt(pa.length_m)}")
+    _require(pa.n_aisles >= 1, source, "command.path.n_aisles", f"must be >= 1, got {pa.n_aisles}")
+    _require(pa.turn_radius_m > 0, source, "command.path.turn_radius_m",
+             f"must be > 0, got {_fmt(pa.turn_radius_m)}")
+
+    pi = sc.control.pi
+    for name in ("kp", "ki", "k_aw", "ref_filter_tau_s"):
+        _require(getattr(pi, name) >= 0, source, f"control.pi.{name}",
+                 f"must be >= 0, got {_fmt(getattr(pi, name))}")
+    _require(pi.max_torque_nm > 0, source, "control.pi.max_torque_nm",
+             f"must be > 0, got {_fmt(pi.max_torque_nm)}")
+    _require(pi.error_unit in ERROR_UNITS, source, "control.pi.error_unit",
+             f"must be one of {', '.join(ERROR_UNITS)}, got {pi.error_unit!r}")
+    ff = sc.control.feedforward
+    _require(ff.filter_tau_s >= 0, source, "control.feedforward.filter_tau_s",
+             f"must be >= 0, got {_fmt(ff.filter_tau_s)}")
+    if ff.enabled and ff.uniform_k_ff < 0:
+        from drake_gh.control.feedforward import GainScheduleError, load_gain_schedule
+
+        try:
+            load_gain_schedule(resolve_path(sc, ff.gains_file))
+        except GainScheduleError as err:
+            raise ScenarioError(source, "control.feedforward.gains_file", str(err)) from None
+    m = sc.control.mpc
+    for name in ("period_s", "v_max_mps", "a_max_mps2", "omega_max_radps", "domega_max_radps2",
+                 "terminal_speed_step_mps", "eps_abs", "eps_rel", "projection_window_m"):
+        _require(getattr(m, name) > 0, source, f"control.mpc.{name}",
+                 f"must be > 0, got {_fmt(getattr(m, name))}")
+    _require(m.period_s >= sc.physics_period_s, source, "control.mpc.period_s",
+             f"must be >= physics_period_s ({_fmt(sc.physics_period_s)}), got {_fmt(m.period_s)}")
+    _require(m.horizon >= 1, source, "control.mpc.horizon", f"must be >= 1, got {m.horizon}")
+    _require(len(m.q_diag) == 3 and all(q >= 0 for q in m.q_diag), source, "control.mpc.q_diag",
+             f"must be 3 values >= 0, got {m.q_diag}")
+    _require(len(m.r_diag) == 2 and all(r > 0 for r in m.r_diag), source, "control.mpc.r_diag",
+             f"must be 2 values > 0, got {m.r_diag}")
+    _require(m.row_clearance_m >= 0, source, "control.mpc.row_clearance_m",
+             f"must be >= 0, got {_fmt(m.row_clearance_m)}")
+    _require(m.solver in SOLVERS, source, "control.mpc.solver",
+             f"must be one of {', '.join(SOLVERS)}, got {m.solver!r}")
+    _require(m.terminal_cost in ("lqr", "none"), source, "control.mpc.terminal_cost",
+             f"must be one of lqr, none, got {m.terminal_cost!r}")
+    lim = sc.control.limits
+    _require(lim.mode in LIMIT_MODES, source, "control.limits.mode",
+             f"must be one of {', '.join(LIMIT_MODES)}, got {lim.mode!r}")
+    _in_range(lim.safety_factor, 0, 1, source, "control.limits.safety_factor", lo_open=True)
+    for i, pk in enumerate(lim.peaks):
+        _require(pk.f_long_max_n > 0, source, f"control.limits.peaks[{i}].f_long_max_n",
+                 f"must be > 0, got {_fmt(pk.f_long_max_n)}")
+    if lim.enabled and lim.mode == "offline" and lim.offline_log:
+        _require(resolve_path(sc, lim.offline_log).is_file(), source, "control.limits.offline_log",
+                 f"no such log file: {resolve_path(sc, lim.offline_log)}")
 
 
 # --------------------------------------------------------------------------

@@ -42,6 +42,14 @@ LOG_COLUMNS = (
     + [f"slip_{n}" for n in WHEEL_NAMES]
     + ["tau_slope_l", "tau_slope_r"]
 )
+# Added in the closed-loop modes (twist_profile, mpc).
+PI_COLUMNS = ["w_side_l", "w_side_r", "w_ref_l", "w_ref_r", "w_ref_f_l", "w_ref_f_r",
+              "e_l", "e_r", "u_l", "u_r", "u_ff_l", "u_ff_r", "u_pi_l", "u_pi_r",
+              "v_ref_cmd", "omega_ref_cmd"]
+# Added in the mpc mode.
+MPC_COLUMNS = ["mpc_solve_time_s", "mpc_step_time_s", "mpc_status", "mpc_fallbacks",
+               "v_max_cmd", "a_max_cmd", "lateral_error_m", "heading_error_rad"]
+LIMIT_COLUMNS = ["beta"]
 
 
 @dataclasses.dataclass
@@ -80,7 +88,26 @@ def _collect_log(loop: ClosedLoop, context) -> dict:
     for i, name in enumerate(WHEEL_NAMES):
         col[f"slip_{name}"] = co[ContactIndex.SLIP + i]
     col["tau_slope_l"], col["tau_slope_r"] = data["tau_slope"][0], data["tau_slope"][1]
-    return {k: np.asarray(col[k], float) for k in LOG_COLUMNS}
+    names = list(LOG_COLUMNS)
+    if "w_ref" in data:
+        w = data["w"]
+        col["w_side_l"], col["w_side_r"] = 0.5 * (w[0] + w[2]), 0.5 * (w[1] + w[3])
+        col["w_ref_l"], col["w_ref_r"] = data["w_ref"][0], data["w_ref"][1]
+        col["w_ref_f_l"], col["w_ref_f_r"] = data["w_ref_f"][0], data["w_ref_f"][1]
+        col["e_l"], col["e_r"] = col["w_ref_l"] - col["w_side_l"], col["w_ref_r"] - col["w_side_r"]
+        col["u_l"], col["u_r"] = data["u"][0], data["u"][1]
+        col["u_ff_l"], col["u_ff_r"] = data["u_ff"][0], data["u_ff"][1]
+        col["u_pi_l"], col["u_pi_r"] = col["u_l"] - col["u_ff_l"], col["u_r"] - col["u_ff_r"]
+        col["v_ref_cmd"], col["omega_ref_cmd"] = data["twist"][0], data["twist"][1]
+        names += PI_COLUMNS
+    if "mpc_info" in data:
+        for i, name in enumerate(MPC_COLUMNS):
+            col[name] = data["mpc_info"][i]
+        names += MPC_COLUMNS
+    if "limits" in data:
+        col["beta"] = data["limits"][0]
+        names += LIMIT_COLUMNS
+    return {k: np.asarray(col[k], float) for k in names}
 
 
 def run_scenario(scenario: Scenario, progress: bool = False, loop: ClosedLoop | None = None,

@@ -28,7 +28,8 @@ class SlopeTorqueEstimator(LeafSystem):
     """Inputs ``tilt`` (IMU pitch, roll), ``w`` (4 wheel speeds), ``ground``
     (soil under the robot), ``state`` (chassis, for the speed gate) and, used
     only with ``speed_source: reference``, ``w_ref`` (2 side speeds).
-    Output ``tau_slope`` (2: left, right) [N m]."""
+    Outputs ``tau_slope`` (2: left, right) [N m] and ``soil`` (1: the
+    sector s used), both state."""
 
     def __init__(self, config: EstimatorConfig, vehicle: VehicleParams,
                  soil_coefficients: dict):
@@ -44,9 +45,11 @@ class SlopeTorqueEstimator(LeafSystem):
         self._state = self.DeclareVectorInputPort("state", StateIndex.SIZE)
         self._w_ref = self.DeclareVectorInputPort("w_ref", 2)
         tau = self.DeclareDiscreteState(2)
+        soil = self.DeclareDiscreteState(1)
         self.DeclarePeriodicDiscreteUpdateEvent(config.period_s, 0.0, self._update)
         self.DeclareForcedDiscreteUpdateEvent(self._update)  # CalcForcedDiscreteVariableUpdate
         self.DeclareStateOutputPort("tau_slope", tau)
+        self.DeclareStateOutputPort("soil", soil)
 
     def estimate(self, pitch: float, soil: int, w_left: float, w_right: float,
                  speed_mps: float) -> tuple:
@@ -69,5 +72,5 @@ class SlopeTorqueEstimator(LeafSystem):
         else:
             w = self._w.Eval(context).tolist()
             wl, wr = 0.5 * (w[0] + w[2]), 0.5 * (w[1] + w[3])
-        discrete_state.get_mutable_vector().SetFromVector(
-            self.estimate(float(pitch), soil, wl, wr, speed))
+        discrete_state.set_value(0, self.estimate(float(pitch), soil, wl, wr, speed))
+        discrete_state.set_value(1, [float(soil)])

@@ -1,0 +1,120 @@
+"""GainScheduledFeedforward: u_ff = K_ff(s, p) tau_slope (SPEC section 5).
+
+K_ff comes from a gain-schedule YAML file (``scenarios/gains/paper.yaml``
+is the seed's Table 3; ``drake-gh identify`` writes one of the same form),
+linear in the payload p between the file's breakpoints and clamped outside
+them.  The soil s is the sector the estimator saw under the robot.  An
+optional first-order filter (time constant ``filter_tau_s``) smooths u_ff.
+"""
+
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+
+from pydrake.common.yaml import yaml_load_typed
+from pydrake.systems.framework import LeafSystem
+
+
+@dataclasses.dataclass
+class SoilGains:
+    soil: int = 0
+    name: str = ""
+    k_ff: list[float] = dataclasses.field(default_factory=list)
+
+
+@dataclasses.dataclass
+class GainSchedule:
+    name: str = ""
+    source: str = ""
+    payload_breakpoints_kg: list[float] = dataclasses.field(default_factory=list)
+    soils: list[SoilGains] = dataclasses.field(default_factory=list)
+    default_k_ff: float = 0.0
+
+    def gain(self, soil: int, payload_kg: float) -> float:
+        for g in self.soils:
+            if g.soil == soil:
+                return float(np.interp(payload_kg, self.payload_breakpoints_kg, g.k_ff))
+        return self.default_k_ff
+
+    def table(self, payload_kg: float) -> dict:
+        """soil -> K_ff at this payload (what a run uses)."""
+        return {g.soil: self.gain(g.soil, payload_kg) for g in self.soils}
+
+
+class GainScheduleError(ValueError):
+    pass
+
+
+def load_gain_schedule(path) -> GainSchedule:
+    """Reads and checks a gain-schedule file; errors name the file and key."""
+    p = Path(path)
+    if not p.is_file():
+        raise GainScheduleError(f"{p}: no such gain-schedule file")
+    try:
+        gs = yaml_load_typed(schema=GainSchedule, filename=str(p))
+    except Exception as err:  # unknown keys, wrong types
+        first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+        raise GainScheduleError(f"{p}: {first}") from None
+    bp = gs.payload_breakpoints_kg
+    if not bp or any(b2 <= b1 for b1, b2 in zip(bp, bp[1:])):
+        raise GainScheduleError(f"{p}: payload_breakpoints_kg: must be a non-empty increasing list")
+    for i, g in enumerate(gs.soils):
+        if len(g.k_ff) != len(bp):
+            raise GainScheduleError(
+                f"{p}: soils[{i}].k_ff: needs {len(bp)} values (one per payload breakpoint), "
+                f"got {len(g.k_ff)}")
+        if not all(math.isfinite(k) for k in g.k_ff):
+            raise GainScheduleError(f"{p}: soils[{i}].k_ff: must be finite")
+    return gs
+
+
+def write_gain_schedule(gs: GainSchedule, path) -> None:
+    from pydrake.common.yaml import yaml_dump_typed
+
+    from drake_gh.simulate import write_text
+
+    write_text(Path(path), yaml_dump_typed(gs))
+
+
+class GainScheduledFeedforward(LeafSystem):
+    """Inputs ``tau_slope`` (2) and ``soil`` (1); output ``u_ff`` (2) [N m].
+
+    Without the filter the output is recomputed only when its inputs change
+    (the estimator's samples); with it, u_ff is a state updated at
+    ``period_s``."""
+
+    def __init__(self, gains_by_soil: dict, default_k_ff: float = 0.0,
+                 filter_tau_s: float = 0.0, period_s: float = 0.005):
+        super().__init__()
+        self._k = dict(gains_by_soil)
+        self._k_default = default_k_ff
+        self._tau_slope = self.DeclareVectorInputPort("tau_slope", 2)
+        self._soil = self.DeclareVectorInputPort("soil", 1)
+        if filter_tau_s > 0.0:
+            self._a = math.exp(-period_s / filter_tau_s)
+            u = self.DeclareDiscreteState(2)
+            self.DeclarePeriodicDiscreteUpdateEvent(period_s, 0.0, self._filter)
+            self.DeclareForcedDiscreteUpdateEvent(self._filter)
+            self.DeclareStateOutputPort("u_ff", u)
+        else:
+            tickets = {self.input_port_ticket(p.get_index()) for p in (self._tau_slope, self._soil)}
+            self.DeclareVectorOutputPort("u_ff", 2, self._calc, prerequisites_of_calc=tickets)
+
+    def gain(self, soil: int) -> float:
+        return self._k.get(soil, self._k_default)
+
+    def _target(self, context):
+        k = self.gain(int(round(self._soil.Eval(context)[0])))
+        t = self._tau_slope.Eval(context)
+        return [k * t[0], k * t[1]]
+
+    def _calc(self, context, output):
+        output.SetFromVector(self._target(context))
+
+    def _filter(self, context, discrete_state):
+        u = context.get_discrete_state_vector().value()
+        target = self._target(context)
+        a = self._a
+        discrete_state.set_value([a * u[0] + (1 - a) * target[0], a * u[1] + (1 - a) * target[1]])

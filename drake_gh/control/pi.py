@@ -1,0 +1,122 @@
+"""SpeedPi: the inner loop, one PI speed controller per side (SPEC section 5).
+
+Positional form with a first-order reference filter, back-calculation
+anti-windup and torque saturation, at the physics period::
+
+    r_f[k+1] = a r_f[k] + (1 - a) r[k],        a = exp(-h / tau_f)  (tau_f = 0: r_f = r)
+    e        = s (r_f - w_side)                 s = 1 (rad/s, the paper) or R (m/s, MVSim)
+    u        = K_P e + I + u_ff,   tau = sat(u) in [-tau_max, tau_max]
+    I[k+1]   = I[k] + h (K_I e + K_aw (tau - u))
+
+w_side is the mean speed of the side's two wheels (left: LF, LR).  Everything
+here is linear but the saturation, so the controller is a small diagram of
+Drake's C++ primitives (one discrete ``LinearSystem`` holding I and r_f,
+``MatrixGain``s, a ``Saturation``): no Python runs per step.  There is no
+algebraic loop: the LinearSystem's output is its state.
+
+Ports: inputs ``w_ref`` (2: left, right wheel speed references, rad/s),
+``w`` (4 measured wheel speeds), ``u_ff`` (2 feedforward torques); outputs
+``tau`` (2, saturated), ``u`` (2, before saturation), ``ref_filtered`` (2,
+rad/s) and ``integral`` (2).
+"""
+
+import dataclasses
+import math
+
+import numpy as np
+
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import LinearSystem, MatrixGain, Multiplexer, Saturation
+
+from drake_gh.plant.vehicle import WHEEL_SIDE
+
+
+@dataclasses.dataclass
+class PiGains:
+    kp: float = 70.0
+    ki: float = 40.0
+    k_aw: float = 70.0 / 40.0          # Table 2: K_aw = K_P / K_I
+    ref_filter_tau_s: float = 70.0 / 40.0   # Table 2: tau_f = K_P / K_I; 0 = pass-through
+    max_torque_nm: float = 25.0
+    error_unit: str = "rad_per_s"      # or "m_per_s" (MVSim's twist_pid)
+    anti_windup: bool = True
+
+
+def side_mean_matrix() -> np.ndarray:
+    """(2 x 4): mean speed of each side's two wheels."""
+    S = np.zeros((2, 4))
+    for i, side in enumerate(WHEEL_SIDE):
+        S[side, i] = 0.5
+    return S
+
+
+class SpeedPi(Diagram):
+    def __init__(self, gains: PiGains, period_s: float, wheel_radius_m: float):
+        super().__init__()
+        h = period_s
+        s = wheel_radius_m if gains.error_unit == "m_per_s" else 1.0
+        kaw = gains.k_aw if gains.anti_windup else 0.0
+        S = side_mean_matrix()
+        I2, Z2 = np.eye(2), np.zeros((2, 2))
+        filtered = gains.ref_filter_tau_s > 0.0
+        a = math.exp(-h / gains.ref_filter_tau_s) if filtered else 0.0
+        b = DiagramBuilder()
+        # Discrete state x = [I (2), r_f (2)] (r_f only with the filter);
+        # input v = [r (2), w (4), d = tau - u (2)].
+        if filtered:
+            A = np.block([[I2, h * gains.ki * s * I2], [Z2, a * I2]])
+            B = np.block([[Z2, -h * gains.ki * s * S, h * kaw * I2],
+                          [(1 - a) * I2, np.zeros((2, 4)), Z2]])
+            n_x = 4
+        else:
+            A = I2
+            B = np.hstack([h * gains.ki * s * I2, -h * gains.ki * s * S, h * kaw * I2])
+            n_x = 2
+        pi_state = b.AddNamedSystem("pi_state", LinearSystem(
+            A, B, np.eye(n_x), np.zeros((n_x, B.shape[1])), h))
+        v_in = b.AddNamedSystem("pi_inputs", Multiplexer([2, 4, 2]))
+        b.Connect(v_in.get_output_port(), pi_state.get_input_port())
+        # u = K_P s (r_f - S w) + I + u_ff, from [x, r, w, u_ff]
+        kp = gains.kp * s
+        if filtered:
+            G_u = np.hstack([I2, kp * I2, Z2, -kp * S, I2])
+        else:
+            G_u = np.hstack([I2, kp * I2, -kp * S, I2])
+        u_in = b.AddNamedSystem("u_inputs", Multiplexer([n_x, 2, 4, 2]))
+        u = b.AddNamedSystem("u", MatrixGain(G_u))
+        b.Connect(pi_state.get_output_port(), u_in.get_input_port(0))
+        b.Connect(u_in.get_output_port(), u.get_input_port())
+        sat = b.AddNamedSystem("saturation", Saturation(
+            -gains.max_torque_nm * np.ones(2), gains.max_torque_nm * np.ones(2)))
+        b.Connect(u.get_output_port(), sat.get_input_port())
+        d_in = b.AddNamedSystem("windup_inputs", Multiplexer([2, 2]))
+        d = b.AddNamedSystem("windup", MatrixGain(np.hstack([I2, -I2])))
+        b.Connect(sat.get_output_port(), d_in.get_input_port(0))
+        b.Connect(u.get_output_port(), d_in.get_input_port(1))
+        b.Connect(d_in.get_output_port(), d.get_input_port())
+        b.Connect(d.get_output_port(), v_in.get_input_port(2))
+
+        r = b.ExportInput(v_in.get_input_port(0), "w_ref")
+        b.ConnectInput(r, u_in.get_input_port(1))
+        w = b.ExportInput(v_in.get_input_port(1), "w")
+        b.ConnectInput(w, u_in.get_input_port(2))
+        b.ExportInput(u_in.get_input_port(3), "u_ff")
+        b.ExportOutput(sat.get_output_port(), "tau")
+        b.ExportOutput(u.get_output_port(), "u")
+        if filtered:
+            pick_rf = b.AddNamedSystem("ref_filtered", MatrixGain(np.hstack([Z2, I2])))
+            pick_i = b.AddNamedSystem("integral", MatrixGain(np.hstack([I2, Z2])))
+            b.Connect(pi_state.get_output_port(), pick_rf.get_input_port())
+            b.Connect(pi_state.get_output_port(), pick_i.get_input_port())
+            b.ExportOutput(pick_rf.get_output_port(), "ref_filtered")
+            b.ExportOutput(pick_i.get_output_port(), "integral")
+        else:
+            pass_r = b.AddNamedSystem("ref_filtered", MatrixGain(I2))
+            b.ConnectInput(r, pass_r.get_input_port())
+            b.ExportOutput(pass_r.get_output_port(), "ref_filtered")
+            b.ExportOutput(pi_state.get_output_port(), "integral")
+        b.BuildInto(self)
+        self.set_name("speed_pi")
+        self._state = pi_state
+        self.filtered = filtered
+        self.gains = gains

@@ -25,6 +25,7 @@ from pydrake.systems.primitives import (
     ConstantVectorSource,
     LogVectorOutput,
     MatrixGain,
+    Multiplexer,
     TrajectorySource,
 )
 from pydrake.trajectories import PiecewisePolynomial
@@ -54,7 +55,6 @@ class ClosedLoop:
     diagram: Diagram
     plant: Plant
     estimator: SlopeTorqueEstimator
-    loggers: dict            # name -> VectorLogSink
     scenario: Scenario
     ground: Ground
     vehicle: VehicleParams
@@ -63,6 +63,8 @@ class ClosedLoop:
     feedforward: GainScheduledFeedforward | None = None
     limits: AdaptiveLimits | None = None
     k_ff: dict | None = None          # soil -> K_ff used
+    logger: object | None = None      # VectorLogSink of every logged port
+    log_slices: dict = dataclasses.field(default_factory=dict)  # port name -> rows
 
 
 def make_profile(sc: Scenario):
@@ -126,7 +128,7 @@ def build_closed_loop(scenario: Scenario, ground: Ground | None = None,
         sc.estimator, vehicle, ground.soil_coefficients))
     for port in ("tilt", "w", "ground", "state"):
         b.Connect(plant.GetOutputPort(port), estimator.GetInputPort(port))
-    loop = ClosedLoop(None, plant, estimator, {}, sc, ground, vehicle)
+    loop = ClosedLoop(None, plant, estimator, sc, ground, vehicle)
     logged = {}  # name -> output port
 
     mode = sc.command.mode
@@ -192,10 +194,19 @@ def build_closed_loop(scenario: Scenario, ground: Ground | None = None,
         for name in ("state", "w", "tilt", "ground", "contact"):
             logged[name] = plant.GetOutputPort(name)
         logged["tau_slope"] = estimator.GetOutputPort("tau_slope")
-        for name, port in logged.items():
-            sink = LogVectorOutput(port, b, sc.log_period_s)
-            sink.set_name(f"log_{name}")
-            loop.loggers[name] = sink
+        # One logger on a C++ Multiplexer of every logged port: one publish
+        # event per log period instead of one per port.
+        names = list(logged)
+        sizes = [logged[n].size() for n in names]
+        mux = b.AddNamedSystem("log_mux", Multiplexer(sizes))
+        for i, n in enumerate(names):
+            b.Connect(logged[n], mux.get_input_port(i))
+        loop.logger = LogVectorOutput(mux.get_output_port(), b, sc.log_period_s)
+        loop.logger.set_name("log")
+        start = 0
+        for n, k in zip(names, sizes):
+            loop.log_slices[n] = slice(start, start + k)
+            start += k
     loop.diagram = b.Build()
     loop.diagram.set_name(sc.name)
     return loop

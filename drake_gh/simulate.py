@@ -62,10 +62,10 @@ class RunResult:
 
 
 def _collect_log(loop: ClosedLoop, context) -> dict:
-    logs = {k: s.FindLog(context) for k, s in loop.loggers.items()}
-    t = logs["state"].sample_times()
-    n = len(t)
-    data = {k: v.data()[:, :n] for k, v in logs.items()}
+    log = loop.logger.FindLog(context)
+    t = log.sample_times()
+    raw = log.data()
+    data = {k: raw[sl] for k, sl in loop.log_slices.items()}
     st, gr, co = data["state"], data["ground"], data["contact"]
     th = st[StateIndex.THETA]
     c, s = np.cos(th), np.sin(th)

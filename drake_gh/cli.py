@@ -38,6 +38,20 @@ def _cmd_run(args) -> int:
     return 0
 
 
+def _cmd_diagram(args) -> int:
+    from drake_gh.scenario import load_scenario
+    from drake_gh.viz.diagram_export import DiagramExportError, export_diagram
+
+    sc = load_scenario(args.scenario, args.overrides)
+    try:
+        files = export_diagram(sc, args.out, args.depth)
+    except DiagramExportError as err:
+        print(f"{args.scenario}: {err}", file=sys.stderr)
+        return 1
+    print(f"{sc.name}: diagram -> {', '.join(str(f) for f in files)}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="drake-gh",
@@ -50,6 +64,11 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--no-plot", action="store_true", help="skip plot.png")
     run.add_argument("--quiet", action="store_true", help="no progress lines")
     run.set_defaults(func=_cmd_run)
+    dia = sub.add_parser("diagram", help="export the wired Drake diagram (.dot, .svg, .png)")
+    _add_scenario_args(dia)
+    dia.add_argument("--out", required=True, help="picture file: .svg, .png or .dot")
+    dia.add_argument("--depth", type=int, default=2, help="sub-diagram depth to expand")
+    dia.set_defaults(func=_cmd_diagram)
     return parser
 
 

@@ -1,0 +1,43 @@
+"""The wired diagram of a scenario as Graphviz (``.dot``) and, when Debian's
+``graphviz`` is installed, rendered to SVG or PNG."""
+
+import shutil
+import subprocess
+from pathlib import Path
+
+from drake_gh.closed_loop import build_closed_loop
+from drake_gh.scenario import Scenario
+
+
+class DiagramExportError(RuntimeError):
+    pass
+
+
+def diagram_dot(scenario: Scenario, max_depth: int = 2) -> str:
+    loop = build_closed_loop(scenario)
+    return loop.diagram.GetGraphvizString(max_depth=max_depth)
+
+
+def export_diagram(scenario: Scenario, out_path, max_depth: int = 2) -> list:
+    """Writes ``out_path`` (.dot, .svg or .png); returns the files written."""
+    from drake_gh.simulate import write_text, _atomic_write
+
+    out = Path(out_path)
+    dot_text = diagram_dot(scenario, max_depth)
+    fmt = out.suffix.lstrip(".").lower()
+    dot_path = out.with_suffix(".dot")
+    write_text(dot_path, dot_text)
+    if fmt == "dot":
+        return [dot_path]
+    if fmt not in ("svg", "png"):
+        raise DiagramExportError(f"{out}: unknown picture format {fmt!r} (use .dot, .svg or .png)")
+    exe = shutil.which("dot")
+    if exe is None:
+        raise DiagramExportError("rendering needs Graphviz's 'dot' (Debian package graphviz); "
+                                 f"the Graphviz source is in {dot_path}")
+
+    def render(tmp):
+        subprocess.run([exe, f"-T{fmt}", str(dot_path), "-o", tmp], check=True,
+                       capture_output=True)
+    _atomic_write(out, render)
+    return [dot_path, out]

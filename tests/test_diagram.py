@@ -1,0 +1,32 @@
+"""Diagram export: the Graphviz source names every system; rendering with dot."""
+
+import shutil
+from pathlib import Path
+
+import pytest
+
+from drake_gh.cli import main
+from drake_gh.scenario import load_scenario
+from drake_gh.viz.diagram_export import diagram_dot
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
+
+
+@pytest.mark.parametrize("wiring, systems", [
+    ("fused", ["vehicle_dynamics", "terrain", "imu", "slope_torque_estimator", "torque_profile"]),
+    ("modular", ["terrain_friction", "wheel_motors", "chassis", "terrain", "imu"]),
+])
+def test_dot_source_names_the_systems(wiring, systems):
+    sc = load_scenario(SCENARIOS / "open_loop_aisle.yaml", [f"plant_wiring={wiring}"])
+    dot = diagram_dot(sc)
+    for name in systems:
+        assert f"name={name}" in dot
+
+
+@pytest.mark.skipif(shutil.which("dot") is None, reason="Graphviz 'dot' is not installed")
+def test_cli_renders_svg(tmp_path, capsys):
+    out = tmp_path / "d.svg"
+    assert main(["diagram", str(SCENARIOS / "open_loop_aisle.yaml"), "--out", str(out)]) == 0
+    text = out.read_text()
+    assert text.lstrip().startswith("<?xml") and "<svg" in text and "vehicle_dynamics" in text
+    assert (tmp_path / "d.dot").exists()

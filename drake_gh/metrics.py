@@ -89,7 +89,7 @@ def compute_metrics(log: dict, scenario: Scenario, vehicle: VehicleParams) -> di
             "time_s": round(float(np.count_nonzero(m) * dt), 4),
             "peak_F_lon_over_F_max": round(float(usage[m].max()), 4),
             "peak_abs_F_lon_N": round(float(np.abs(f_lon[:, m]).max()), 3),
-            "F_max_N": round(float(f_max[:, m].min()), 3),
+            "F_rmax_N": round(scenario.soil(s).mu * vehicle.mass_per_wheel_kg * 9.81, 3),
             "time_in_slip_s": round(float(np.count_nonzero(any_slip & m) * dt), 4),
         }
     theta = log["theta"]
@@ -114,7 +114,10 @@ def compute_metrics(log: dict, scenario: Scenario, vehicle: VehicleParams) -> di
     if "mpc_status" in log:
         out["mpc"] = mpc_metrics(log)
     if "beta" in log:
-        out["limits"] = {"beta_min": round(float(np.min(log["beta"])), 4),
-                         "v_max_min_mps": round(float(np.min(log["v_max_cmd"])), 4),
-                         "a_max_min_mps2": round(float(np.min(log["a_max_cmd"])), 4)}
+        run = t > 0.0     # the first MPC update is at t = 0
+        out["limits"] = {"beta_min": round(float(np.min(log["beta"][run])), 4),
+                         "v_max_min_mps": round(float(np.min(log["v_max_cmd"][run])), 4),
+                         "a_max_min_mps2": round(float(np.min(log["a_max_cmd"][run])), 4),
+                         "beta_per_sector": {str(s): round(float(np.min(log["beta"][run & (soil == s)])), 4)
+                                             for s in sorted(set(soil[run].tolist()))}}
     return out

@@ -288,11 +288,20 @@ class MpcConfig:
     domega_max_radps2: float = 3.2
     row_clearance_m: float = 0.5
     solver: str = "osqp"
+    # "lqr": Riccati cost-to-go as the weight of the last error (see control/mpc.py).
     terminal_cost: str = "lqr"
     terminal_speed_step_mps: float = 0.025
     terminal_min_speed_mps: float = 0.05
+    clearance_lookahead_s: list[float] = field(default_factory=lambda: [0.1, 0.25, 0.5, 1.0])
+    clearance_steps: list[int] = field(default_factory=list)
     eps_abs: float = 1e-5
     eps_rel: float = 1e-5
+    osqp_rho: float = 0.1
+    osqp_scaling: int = 0
+    osqp_check_termination: int = 5
+    osqp_max_iter: int = 4000
+    warm_start: bool = True
+    rescue_with_clarabel: bool = True
     projection_window_m: float = 1.0
 
 

@@ -110,13 +110,45 @@ def _collect_log(loop: ClosedLoop, context) -> dict:
     return {k: np.asarray(col[k], float) for k in names}
 
 
+def resolve_offline_limits(scenario: Scenario, progress: bool = False) -> Scenario:
+    """For ``control.limits`` in offline mode without a peaks table: the peak
+    |F_lon| per sector of an earlier run without the limits, read from
+    ``offline_log`` or, when none is given, from a first run of this very
+    scenario with the limits off (the paper's way).  Returns the scenario
+    with the table filled in, so that its resolved YAML reproduces the run."""
+    lim = scenario.control.limits
+    if not (scenario.command.mode == "mpc" and lim.enabled and lim.mode == "offline"
+            and not lim.peaks):
+        return scenario
+    from drake_gh.control.limits import peaks_from_log, read_log_csv
+    from drake_gh.scenario import SectorPeak
+
+    if lim.offline_log:
+        peaks = peaks_from_log(read_log_csv(resolve_path(scenario, lim.offline_log)))
+    else:
+        if progress:
+            print(f"  {scenario.name}: first run without adaptive limits, to find "
+                  "F_long,max per sector", file=sys.stderr, flush=True)
+        free = dataclasses.replace(scenario, control=dataclasses.replace(
+            scenario.control, limits=dataclasses.replace(lim, enabled=False)))
+        free.source_dir = scenario.source_dir
+        peaks = peaks_from_log(run_scenario(free, progress=progress).log)
+    out = dataclasses.replace(scenario, control=dataclasses.replace(
+        scenario.control, limits=dataclasses.replace(
+            lim, peaks=[SectorPeak(int(k), round(float(v), 6)) for k, v in peaks.items()])))
+    out.source_dir = scenario.source_dir
+    return out
+
+
 def run_scenario(scenario: Scenario, progress: bool = False, loop: ClosedLoop | None = None,
                  chunk_s: float = 1.0) -> RunResult:
     """Simulates the scenario from its initial pose for its duration.
 
     Raises SimulationError if the state becomes non-finite.
     """
-    loop = loop or build_closed_loop(scenario)
+    if loop is None:
+        scenario = resolve_offline_limits(scenario, progress)
+        loop = build_closed_loop(scenario)
     simulator = Simulator(loop.diagram)
     context = simulator.get_mutable_context()
     p = scenario.initial_pose

@@ -71,6 +71,11 @@ class Segment:
     theta0_rad: float
     curvature_per_m: float = 0.0
 
+    def __post_init__(self) -> None:
+        # Not fields: cached direction of the start tangent.
+        object.__setattr__(self, "cos0", math.cos(self.theta0_rad))
+        object.__setattr__(self, "sin0", math.sin(self.theta0_rad))
+
     @property
     def is_arc(self) -> bool:
         return self.curvature_per_m != 0.0
@@ -80,7 +85,7 @@ class Segment:
         th0 = self.theta0_rad
         k = self.curvature_per_m
         if k == 0.0:
-            return (self.x0_m + u * math.cos(th0), self.y0_m + u * math.sin(th0), th0)
+            return (self.x0_m + u * self.cos0, self.y0_m + u * self.sin0, th0)
         th = th0 + k * u
         return (self.x0_m + (math.sin(th) - math.sin(th0)) / k,
                 self.y0_m - (math.cos(th) - math.cos(th0)) / k, th)
@@ -90,10 +95,9 @@ class Segment:
 
     def closest(self, x: float, y: float, u_lo: float, u_hi: float) -> tuple[float, float]:
         """(u, squared distance) of the point of [u_lo, u_hi] nearest to (x, y)."""
-        th0 = self.theta0_rad
         k = self.curvature_per_m
-        c0 = math.cos(th0)
-        s0 = math.sin(th0)
+        c0 = self.cos0
+        s0 = self.sin0
         if k == 0.0:
             u = (x - self.x0_m) * c0 + (y - self.y0_m) * s0
             u = u_lo if u < u_lo else (u_hi if u > u_hi else u)
@@ -343,6 +347,10 @@ class PiecewiseConstantProfile:
         """v_ref [m/s] at a scalar time (the fast path)."""
         return self._v[bisect.bisect_right(self._t, t)]
 
+    def constant_over(self, t0: float, t1: float) -> bool:
+        """True if no breakpoint lies in (t0, t1]."""
+        return bisect.bisect_right(self._t, t0) == bisect.bisect_right(self._t, t1)
+
     def omega(self, t: float) -> float:
         """omega_ref [rad/s] at a scalar time."""
         return self._w[bisect.bisect_right(self._t, t)]
@@ -441,6 +449,8 @@ class ReferenceTrajectory:
         # A profile's scalar speed function: .v(t) when it has one, else its call.
         v_fn = getattr(profile, "v", None)
         self._v_of_t = v_fn if callable(v_fn) else (lambda t: float(profile(t)[0]))
+        c_fn = getattr(profile, "constant_over", None)
+        self._constant_over = c_fn if callable(c_fn) else None
         self._segments = path.segments
         self._s_starts = [seg.s0_m for seg in self._segments]
 
@@ -450,6 +460,31 @@ class ReferenceTrajectory:
 
     def project(self, x: float, y: float, s_hint: float | None = None, window_m: float = 1.0) -> float:
         return self.path.project(x, y, s_hint, window_m)
+
+    def track(self, x: float, y: float, s_hint: float, window_m: float, t: float, dt: float,
+              n: int, out: ReferenceHorizon) -> float:
+        """``project`` then ``horizon`` in one call (the MPC's per-step use); returns s0.
+
+        A robot on a straight segment, well inside it, is projected without the
+        general search.
+        """
+        segs = self._segments
+        if s_hint == s_hint:  # not nan
+            i = bisect.bisect_right(self._s_starts, s_hint) - 1
+            if 0 <= i < len(segs):
+                seg = segs[i]
+                if seg.curvature_per_m == 0.0 and seg.s0_m <= s_hint - window_m \
+                        and s_hint + window_m <= seg.s0_m + seg.length_m:
+                    u = (x - seg.x0_m) * seg.cos0 + (y - seg.y0_m) * seg.sin0
+                    lo = s_hint - window_m - seg.s0_m
+                    hi = s_hint + window_m - seg.s0_m
+                    u = lo if u < lo else (hi if u > hi else u)
+                    s0 = seg.s0_m + u
+                    self.horizon(s0, t, dt, n, out)
+                    return s0
+        s0 = self.path.project(x, y, s_hint, window_m)
+        self.horizon(s0, t, dt, n, out)
+        return s0
 
     def speed(self, s: float, t: float) -> float:
         """Reference speed at arc length s and time t: the profile's, capped to stop at the end."""
@@ -472,24 +507,65 @@ class ReferenceTrajectory:
         h = out if out is not None else ReferenceHorizon(n)
         segs = self._segments
         starts = self._s_starts
-        nseg = len(segs)
+        last_seg = len(segs) - 1
         length = self.path.length_m
-        s = min(max(s0, 0.0), length)
+        v_of_t = self._v_of_t
+        two_a = 2.0 * self.stop_decel_mps2
+        hs, hx, hy, hth, hk, hv, hw, hseg = (h.s, h.x, h.y, h.theta, h.curvature, h.v,
+                                             h.omega, h.segment)
+        s = 0.0 if s0 < 0.0 else (length if s0 > length else s0)
+        i = bisect.bisect_right(starts, s) - 1
+        if i < 0:
+            i = 0
+        seg = segs[i]
+        if seg.curvature_per_m == 0.0 and self._constant_over is not None \
+                and self._constant_over(t, t + n * dt):
+            # Fast path: one speed and one straight segment over the whole horizon,
+            # away from the end-of-path speed cap.
+            v = v_of_t(t)
+            s_n = s + n * v * dt
+            rest = length - s_n
+            if s_n <= seg.s0_m + seg.length_m and rest > 0.0 and not (
+                    two_a > 0.0 and v * v > two_a * rest):
+                x0 = seg.x0_m - seg.s0_m * seg.cos0
+                y0 = seg.y0_m - seg.s0_m * seg.sin0
+                c = seg.cos0
+                sn = seg.sin0
+                th = seg.theta0_rad
+                step = v * dt
+                for k in range(n + 1):
+                    sk = s + k * step
+                    hs[k] = sk
+                    hx[k] = x0 + sk * c
+                    hy[k] = y0 + sk * sn
+                    hth[k] = th
+                    hk[k] = 0.0
+                    hv[k] = v
+                    hw[k] = 0.0
+                    hseg[k] = i
+                return h
         for k in range(n + 1):
-            v = self.speed(s, t + k * dt)
-            i = bisect.bisect_right(starts, s) - 1
-            i = 0 if i < 0 else (nseg - 1 if i >= nseg else i)
+            # Speed: the profile's, capped to come to rest at the end of the path.
+            rest = length - s
+            if rest <= 0.0:
+                v = 0.0
+            else:
+                v = v_of_t(t + k * dt)
+                if two_a > 0.0 and v * v > two_a * rest:
+                    v = math.sqrt(two_a * rest)
+            while i < last_seg and s >= starts[i + 1]:
+                i += 1
             seg = segs[i]
             x, y, th = seg.local(s - seg.s0_m)
             kap = seg.curvature_per_m
-            h.s[k] = s
-            h.x[k] = x
-            h.y[k] = y
-            h.theta[k] = th
-            h.curvature[k] = kap
-            h.v[k] = v
-            h.omega[k] = v * kap
-            h.segment[k] = i
+            hs[k] = s
+            hx[k] = x
+            hy[k] = y
+            hth[k] = th
+            hk[k] = kap
+            hv[k] = v
+            hw[k] = v * kap
+            hseg[k] = i
             s += v * dt
             if s > length:
                 s = length

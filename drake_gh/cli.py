@@ -52,6 +52,17 @@ def _cmd_diagram(args) -> int:
     return 0
 
 
+def _cmd_reproduce(args) -> int:
+    from drake_gh.experiments.reproduce import reproduce
+
+    scen_dir = Path(args.scenarios)
+    out = reproduce(scen_dir, args.out, args.overrides, progress=not args.quiet,
+                    write_runs=args.write_runs)
+    print(Path(out["files"][1]).read_text(), end="")
+    print(f"-> {', '.join(str(f) for f in out['files'])}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="drake-gh",
@@ -69,6 +80,14 @@ def build_parser() -> argparse.ArgumentParser:
     dia.add_argument("--out", required=True, help="picture file: .svg, .png or .dot")
     dia.add_argument("--depth", type=int, default=2, help="sub-diagram depth to expand")
     dia.set_defaults(func=_cmd_diagram)
+    rep = sub.add_parser("reproduce", help="seed Table 4: Tests 1 and 2, payload 0/70, FF off/on")
+    rep.add_argument("--scenarios", default="scenarios", help="folder of the shipped scenarios")
+    rep.add_argument("--out", required=True, help="output folder")
+    rep.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                     help="override a key in every case")
+    rep.add_argument("--write-runs", action="store_true", help="also write each run's outputs")
+    rep.add_argument("--quiet", action="store_true")
+    rep.set_defaults(func=_cmd_reproduce)
     return parser
 
 

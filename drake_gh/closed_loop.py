@@ -24,7 +24,6 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import (
     ConstantVectorSource,
     LogVectorOutput,
-    MatrixGain,
     Multiplexer,
     TrajectorySource,
 )
@@ -42,7 +41,7 @@ from drake_gh.control.reference import (
     serpentine_path,
 )
 from drake_gh.control.torque_profile import torque_profile_source
-from drake_gh.control.twist import twist_to_wheel_matrix
+from drake_gh.control.twist import twist_to_wheel_refs_system
 from drake_gh.estimation.slope_torque import SlopeTorqueEstimator
 from drake_gh.plant.plant import Plant
 from drake_gh.plant.vehicle import G, VehicleParams, vehicle_params
@@ -166,8 +165,7 @@ def build_closed_loop(scenario: Scenario, ground: Ground | None = None,
                 b.Connect(limits.GetOutputPort("limits"), mpc.GetInputPort("limits"))
                 loop.limits = limits
                 logged["limits"] = limits.GetOutputPort("limits")
-        to_wheels = b.AddNamedSystem("twist_to_wheel_refs", MatrixGain(
-            twist_to_wheel_matrix(vehicle.track_m, vehicle.wheel_radius_m)))
+        to_wheels = b.AddSystem(twist_to_wheel_refs_system(vehicle.track_m, vehicle.wheel_radius_m))
         b.Connect(twist, to_wheels.get_input_port())
         pi = b.AddNamedSystem("speed_pi", SpeedPi(pi_gains(sc), h, vehicle.wheel_radius_m))
         b.Connect(to_wheels.get_output_port(), pi.GetInputPort("w_ref"))

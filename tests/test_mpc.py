@@ -17,7 +17,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
-from drake_gh.control.mpc import MpcConfig, MpcInfoIndex, PathMpc, kinematic_closed_loop
+from drake_gh.control.mpc import checked_mpc_config, MpcConfig, MpcInfoIndex, PathMpc, kinematic_closed_loop
 from drake_gh.control.reference import (
     ReferenceTrajectory,
     StepProfile,
@@ -25,7 +25,7 @@ from drake_gh.control.reference import (
     serpentine_path,
 )
 from drake_gh.control.twist import (
-    TwistToWheelRefs,
+    twist_to_wheel_refs_system,
     side_speeds_to_twist,
     twist_to_side_speeds,
     twist_to_wheel_matrix,
@@ -67,7 +67,7 @@ def test_twist_round_trip_and_matrix():
 
 
 def test_twist_to_wheel_refs_system():
-    sys = TwistToWheelRefs(0.6, 0.16)
+    sys = twist_to_wheel_refs_system(0.6, 0.16)
     ctx = sys.CreateDefaultContext()
     sys.get_input_port().FixValue(ctx, [0.0, 1.5708])
     out = sys.get_output_port().Eval(ctx)
@@ -75,7 +75,7 @@ def test_twist_to_wheel_refs_system():
     sys.get_input_port().FixValue(ctx, [0.5, 0.0])
     assert sys.get_output_port().Eval(ctx) == pytest.approx([3.125, 3.125])
     assert sys.HasDirectFeedthrough(0, 0)
-    assert sys.GetInputPort("twist").size() == 2 and sys.GetOutputPort("w_ref").size() == 2
+    assert sys.get_input_port().size() == 2 and sys.get_output_port().size() == 2
 
 
 # ============================================================================= MPC
@@ -122,13 +122,13 @@ def test_ports_and_no_direct_feedthrough():
 
 def test_config_validation():
     with pytest.raises(ValueError):
-        MpcConfig(horizon=0)
+        checked_mpc_config(MpcConfig(horizon=0))
     with pytest.raises(ValueError):
-        MpcConfig(solver="mosek")
+        checked_mpc_config(MpcConfig(solver="mosek"))
     with pytest.raises(ValueError):
-        MpcConfig(r_diag=[0.5, 0.0])
+        checked_mpc_config(MpcConfig(r_diag=[0.5, 0.0]))
     with pytest.raises(ValueError):
-        MpcConfig(period_s=-0.01)
+        checked_mpc_config(MpcConfig(period_s=-0.01))
 
 
 def test_a_zero_error_keeps_the_reference_command():

@@ -58,6 +58,13 @@ BAD = [
     ("terrain: {elevation: {kind: image, image_path: missing.png}}",
      "terrain.elevation.image_path:"),
     ("plant_wiring: clever", "plant_wiring: must be one of fused, modular"),
+    ("control: {mpc: {horizon: 0}}", "control.mpc.horizon: must be a positive integer, got 0"),
+    ("control: {mpc: {solver: gurobi}}", "control.mpc.solver: must be one of"),
+    ("control: {pi: {error_unit: rpm}}", "control.pi.error_unit: must be one of rad_per_s, m_per_s"),
+    ("command: {mode: teleport}", "command.mode: must be one of torque_profile, twist_profile, mpc"),
+    ("control: {feedforward: {enabled: true, gains_file: nope.yaml}}",
+     "control.feedforward.gains_file:"),
+    ("control: {limits: {safety_factor: 1.5}}", "control.limits.safety_factor: must be in (0, 1]"),
 ]
 
 

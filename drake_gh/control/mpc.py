@@ -146,6 +146,7 @@ Ports
 from __future__ import annotations
 
 import dataclasses
+import copy
 import math
 import time
 from dataclasses import dataclass, field
@@ -164,6 +165,7 @@ from pydrake.systems.framework import EventStatus, LeafSystem
 
 from drake_gh.control.reference import ReferenceHorizon, ReferenceTrajectory
 from drake_gh.plant.layout import StateIndex
+from drake_gh.scenario import MpcConfig
 
 __all__ = ["MpcConfig", "MpcInfoIndex", "PathMpc", "SOLVERS", "TERMINAL_COSTS",
            "KinematicRun", "kinematic_closed_loop"]
@@ -172,98 +174,58 @@ SOLVERS = ("osqp", "clarabel")
 TERMINAL_COSTS = ("lqr", "none")
 
 
-@dataclass
-class MpcConfig:
-    """Outer-loop MPC (seed Table 2, SPEC section 5)."""
+def checked_mpc_config(config) -> MpcConfig:
+    """A validated copy of ``config`` (the scenario's ``MpcConfig``, or any
+    object with its fields; missing ones take the defaults).  Raises
+    ValueError naming the field (``mpc.<field>: ...``)."""
+    config = MpcConfig(**{f.name: copy.deepcopy(getattr(config, f.name))
+                          for f in dataclasses.fields(MpcConfig) if hasattr(config, f.name)})
+    def positive(name):
+        v = getattr(config, name)
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            raise ValueError(f"mpc.{name}: must be > 0, got {v!r}")
 
-    period_s: float = 0.01
-    horizon: int = 5
-    q_diag: list[float] = field(default_factory=lambda: [50.0, 50.0, 50.0])  # e_x, e_y, e_th
-    r_diag: list[float] = field(default_factory=lambda: [0.5, 1.0])  # dv, dw
-    v_max_mps: float = 0.75
-    a_max_mps2: float = 2.0
-    omega_max_radps: float = 1.5
-    domega_max_radps2: float = 3.2
-    row_clearance_m: float = 0.5
-    solver: str = "osqp"  # or "clarabel"
-    # "lqr": Riccati cost-to-go as the weight of e_N; "none": Q (see the module doc).
-    terminal_cost: str = "lqr"
-    # The Riccati weight is tabulated on this speed grid (and per path curvature).
-    terminal_speed_step_mps: float = 0.025
-    # Below this reference speed the lateral error is not controllable: e_N gets Q.
-    terminal_min_speed_mps: float = 0.05
-    # Row clearance, checked at the horizon steps below and at these times after
-    # the horizon's end, the last inputs held (empty: no look-ahead).
-    clearance_lookahead_s: list[float] = field(default_factory=lambda: [0.1, 0.25, 0.5, 1.0])
-    # Horizon steps k (1..N) whose predicted positions carry clearance rows
-    # (empty: the last, N).
-    clearance_steps: list[int] = field(default_factory=list)
-    # Only clearance rows within this distance [m] of their bound at the initial
-    # guess go to the solver (rows the solution then violates are added and the
-    # problem solved again, so the result is the same); inf: all rows.
-    clearance_screen_m: float = 0.1
-    # OSQP tolerances and iteration settings (see bench/mpc_bench.py).
-    eps_abs: float = 1e-5
-    eps_rel: float = 1e-5
-    osqp_rho: float = 0.1
-    osqp_scaling: int = 0
-    osqp_check_termination: int = 5
-    osqp_max_iter: int = 500
-    # OSQP gets the previous solution, shifted by one step, as initial guess.
-    warm_start: bool = True
-    # When OSQP fails, the same program is solved with Clarabel before falling
-    # back, and the next periods go to Clarabel directly.
-    rescue_with_clarabel: bool = True
-    rescue_hold_steps: int = 25
-    # Search window of the path projection around the last arc length.
-    projection_window_m: float = 1.0
-
-    def __post_init__(self) -> None:
-        def positive(name):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise ValueError(f"mpc.{name}: must be > 0, got {v!r}")
-
-        for name in ("period_s", "v_max_mps", "a_max_mps2", "omega_max_radps",
-                     "domega_max_radps2", "terminal_speed_step_mps", "eps_abs", "eps_rel",
-                     "osqp_rho", "projection_window_m", "clearance_screen_m"):
-            positive(name)
-        for name in ("horizon", "osqp_check_termination", "osqp_max_iter"):
-            v = getattr(self, name)
-            if int(v) != v or v < 1:
-                raise ValueError(f"mpc.{name}: must be a positive integer, got {v!r}")
-            setattr(self, name, int(v))
-        if int(self.rescue_hold_steps) != self.rescue_hold_steps or self.rescue_hold_steps < 0:
-            raise ValueError(
-                f"mpc.rescue_hold_steps: must be an integer >= 0, got {self.rescue_hold_steps!r}")
-        self.rescue_hold_steps = int(self.rescue_hold_steps)
-        if int(self.osqp_scaling) != self.osqp_scaling or self.osqp_scaling < 0:
-            raise ValueError(f"mpc.osqp_scaling: must be an integer >= 0, got {self.osqp_scaling!r}")
-        self.osqp_scaling = int(self.osqp_scaling)
-        ts = [float(t) for t in self.clearance_lookahead_s]
-        if any(not (math.isfinite(t) and t > 0) for t in ts) or any(b <= a for a, b in zip(ts, ts[1:])):
-            raise ValueError("mpc.clearance_lookahead_s: must be increasing times > 0, "
-                             f"got {self.clearance_lookahead_s!r}")
-        self.clearance_lookahead_s = ts
-        ks = [int(k) for k in self.clearance_steps]
-        if any(k < 1 or k > self.horizon for k in ks) or any(b <= a for a, b in zip(ks, ks[1:])):
-            raise ValueError("mpc.clearance_steps: must be increasing steps in 1..horizon, "
-                             f"got {self.clearance_steps!r}")
-        self.clearance_steps = ks
-        if len(self.q_diag) != 3 or any(not (math.isfinite(q) and q >= 0) for q in self.q_diag):
-            raise ValueError(f"mpc.q_diag: must be 3 values >= 0, got {self.q_diag!r}")
-        if len(self.r_diag) != 2 or any(not (math.isfinite(r) and r > 0) for r in self.r_diag):
-            raise ValueError(f"mpc.r_diag: must be 2 values > 0, got {self.r_diag!r}")
-        if not (math.isfinite(self.row_clearance_m) and self.row_clearance_m >= 0):
-            raise ValueError(f"mpc.row_clearance_m: must be >= 0, got {self.row_clearance_m!r}")
-        if not (math.isfinite(self.terminal_min_speed_mps) and self.terminal_min_speed_mps >= 0):
-            raise ValueError(
-                f"mpc.terminal_min_speed_mps: must be >= 0, got {self.terminal_min_speed_mps!r}")
-        if self.solver not in SOLVERS:
-            raise ValueError(f"mpc.solver: must be one of {SOLVERS}, got {self.solver!r}")
-        if self.terminal_cost not in TERMINAL_COSTS:
-            raise ValueError(
-                f"mpc.terminal_cost: must be one of {TERMINAL_COSTS}, got {self.terminal_cost!r}")
+    for name in ("period_s", "v_max_mps", "a_max_mps2", "omega_max_radps",
+                 "domega_max_radps2", "terminal_speed_step_mps", "eps_abs", "eps_rel",
+                 "osqp_rho", "projection_window_m", "clearance_screen_m"):
+        positive(name)
+    for name in ("horizon", "osqp_check_termination", "osqp_max_iter"):
+        v = getattr(config, name)
+        if int(v) != v or v < 1:
+            raise ValueError(f"mpc.{name}: must be a positive integer, got {v!r}")
+        setattr(config, name, int(v))
+    if int(config.rescue_hold_steps) != config.rescue_hold_steps or config.rescue_hold_steps < 0:
+        raise ValueError(
+            f"mpc.rescue_hold_steps: must be an integer >= 0, got {config.rescue_hold_steps!r}")
+    config.rescue_hold_steps = int(config.rescue_hold_steps)
+    if int(config.osqp_scaling) != config.osqp_scaling or config.osqp_scaling < 0:
+        raise ValueError(f"mpc.osqp_scaling: must be an integer >= 0, got {config.osqp_scaling!r}")
+    config.osqp_scaling = int(config.osqp_scaling)
+    ts = [float(t) for t in config.clearance_lookahead_s]
+    if any(not (math.isfinite(t) and t > 0) for t in ts) or any(b <= a for a, b in zip(ts, ts[1:])):
+        raise ValueError("mpc.clearance_lookahead_s: must be increasing times > 0, "
+                         f"got {config.clearance_lookahead_s!r}")
+    config.clearance_lookahead_s = ts
+    ks = [int(k) for k in config.clearance_steps]
+    if any(k < 1 or k > config.horizon for k in ks) or any(b <= a for a, b in zip(ks, ks[1:])):
+        raise ValueError("mpc.clearance_steps: must be increasing steps in 1..horizon, "
+                         f"got {config.clearance_steps!r}")
+    config.clearance_steps = ks
+    if len(config.q_diag) != 3 or any(not (math.isfinite(q) and q >= 0) for q in config.q_diag):
+        raise ValueError(f"mpc.q_diag: must be 3 values >= 0, got {config.q_diag!r}")
+    if len(config.r_diag) != 2 or any(not (math.isfinite(r) and r > 0) for r in config.r_diag):
+        raise ValueError(f"mpc.r_diag: must be 2 values > 0, got {config.r_diag!r}")
+    if not (math.isfinite(config.row_clearance_m) and config.row_clearance_m >= 0):
+        raise ValueError(f"mpc.row_clearance_m: must be >= 0, got {config.row_clearance_m!r}")
+    if not (math.isfinite(config.terminal_min_speed_mps) and config.terminal_min_speed_mps >= 0):
+        raise ValueError(
+            f"mpc.terminal_min_speed_mps: must be >= 0, got {config.terminal_min_speed_mps!r}")
+    if config.solver not in SOLVERS:
+        raise ValueError(f"mpc.solver: must be one of {SOLVERS}, got {config.solver!r}")
+    if config.terminal_cost not in TERMINAL_COSTS:
+        raise ValueError(
+            f"mpc.terminal_cost: must be one of {TERMINAL_COSTS}, got {config.terminal_cost!r}")
+    return config
 
 
 class MpcInfoIndex:
@@ -307,11 +269,7 @@ class PathMpc(LeafSystem):
         super().__init__()
         if not isinstance(trajectory, ReferenceTrajectory):
             raise TypeError("trajectory must be a ReferenceTrajectory")
-        if not isinstance(config, MpcConfig):
-            # A config of the same fields (e.g. the scenario's): copied field by
-            # field, missing ones take the defaults, and validated.
-            config = MpcConfig(**{f.name: getattr(config, f.name)
-                                  for f in dataclasses.fields(MpcConfig) if hasattr(config, f.name)})
+        config = checked_mpc_config(config)
         if not (body_half_width_m >= 0 and body_half_length_m >= 0):
             raise ValueError("body half width and half length must be >= 0")
         self.config = config

@@ -11,17 +11,16 @@ works on the side *linear* speeds v -/+ omega b/2 in m/s
 (:func:`twist_to_side_speeds`).  Every function accepts scalars or numpy
 arrays.
 
-``TwistToWheelRefs`` is the Drake system between the MPC and the PI loops.
-The map is linear, ``w_ref = twist_to_wheel_matrix() @ twist``; where the
-Python callback matters, a C++ ``MatrixGain`` with that matrix does the same
-(its ports are then ``u0``/``y0``).
+``twist_to_wheel_refs_system`` is the Drake system between the MPC and the PI
+loops.  The map is linear, ``w_ref = twist_to_wheel_matrix() @ twist``, so it
+is a C++ ``MatrixGain`` (no Python callback; its ports are ``u0``/``y0``).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.primitives import MatrixGain
 
 __all__ = [
     "TRACK_M",
@@ -31,7 +30,7 @@ __all__ = [
     "twist_to_side_speeds",
     "side_speeds_to_twist",
     "twist_to_wheel_matrix",
-    "TwistToWheelRefs",
+    "twist_to_wheel_refs_system",
 ]
 
 TRACK_M = 0.6  # y_L - y_R of the agricobiot vehicle
@@ -80,27 +79,10 @@ def twist_to_wheel_matrix(track_m: float = TRACK_M, wheel_radius_m: float = WHEE
     return np.array([[1.0, -half], [1.0, half]]) / wheel_radius_m
 
 
-class TwistToWheelRefs(LeafSystem):
-    """Input ``twist`` (v [m/s], omega [rad/s]); output ``w_ref`` (left, right) [rad/s].
-
-    Stateless: the output depends on the input only (direct feedthrough,
-    declared with the input port's ticket as its only prerequisite).
-    """
-
-    def __init__(self, track_m: float = TRACK_M, wheel_radius_m: float = WHEEL_RADIUS_M):
-        super().__init__()
-        _check(track_m, wheel_radius_m)
-        self.track_m = float(track_m)
-        self.wheel_radius_m = float(wheel_radius_m)
-        self._inv_r = 1.0 / self.wheel_radius_m
-        self._half_track = 0.5 * self.track_m
-        self._twist = self.DeclareVectorInputPort("twist", 2)
-        self.DeclareVectorOutputPort(
-            "w_ref", 2, self._calc_w_ref,
-            prerequisites_of_calc={self.input_port_ticket(self._twist.get_index())})
-
-    def _calc_w_ref(self, context, output: BasicVector) -> None:
-        v, w = self._twist.Eval(context)
-        half = self._half_track * w
-        output.SetAtIndex(0, (v - half) * self._inv_r)
-        output.SetAtIndex(1, (v + half) * self._inv_r)
+def twist_to_wheel_refs_system(track_m: float = TRACK_M,
+                                wheel_radius_m: float = WHEEL_RADIUS_M) -> MatrixGain:
+    """The Drake system between the MPC and the PI loops: a C++ ``MatrixGain``
+    (stateless, input twist (v, omega), output (w_left, w_right) rad/s)."""
+    gain = MatrixGain(twist_to_wheel_matrix(track_m, wheel_radius_m))
+    gain.set_name("twist_to_wheel_refs")
+    return gain

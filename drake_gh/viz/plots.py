@@ -39,11 +39,21 @@ def plot_run(result, path) -> None:
     gs = fig.add_gridspec(4, 2, width_ratios=[1.0, 1.6])
     ax_map = fig.add_subplot(gs[:, 0])
     draw_greenhouse(ax_map, sc, result.loop.ground, (log["x"], log["y"]))
-    ax_map.set_title(f"{sc.name}: path (payload {sc.robot.payload_kg:g} kg)")
+    title = f"{sc.name}: path (payload {sc.robot.payload_kg:g} kg"
+    if sc.command.mode != "torque_profile":
+        title += ", FF " + ("on" if sc.control.feedforward.enabled else "off")
+    ax_map.set_title(title + ")")
 
     ax_w = fig.add_subplot(gs[0, 1])
     for n in WHEEL_NAMES:
         ax_w.plot(t, log[f"w_{n}"], lw=1, label=f"w_{n}")
+    if "w_ref_l" in log:
+        ax_w.plot(t, log["w_ref_l"], "k:", lw=1, label="ref L (raw)")
+        ax_w.plot(t, log["w_ref_f_l"], "k--", lw=1, label="ref L (filtered)")
+    if "lateral_error_m" in log:
+        ax_e = ax_w.twinx()
+        ax_e.plot(t, 100 * log["lateral_error_m"], color="m", lw=0.8, alpha=0.7)
+        ax_e.set_ylabel("lateral error [cm]", color="m")
     ax_w.set_ylabel("wheel speed [rad/s]")
     ax_w.legend(ncol=4, fontsize=7)
     ax_w.grid(alpha=0.3)
@@ -53,6 +63,8 @@ def plot_run(result, path) -> None:
     ax_t.plot(t, log["tau_r"], "--", label="tau_r")
     ax_t.plot(t, log["tau_slope_l"], label="tau_slope_l (estimate)")
     ax_t.plot(t, log["tau_slope_r"], ":", label="tau_slope_r (estimate)")
+    if "u_ff_l" in log and np.any(log["u_ff_l"] != 0):
+        ax_t.plot(t, log["u_ff_l"], label="u_ff_l (feedforward)")
     ax_t.set_ylabel("torque [N m]")
     ax_t.legend(ncol=2, fontsize=7)
     ax_t.grid(alpha=0.3)

@@ -74,9 +74,11 @@ def main() -> None:
         except ScenarioError as err:
             print(f"{path.stem:28s} skipped: {err}")
             continue
-        for label, make in (("plant + torque profile", plant_only),
-                            ("+ IMU estimator, logging 100 Hz", full_run)):
-            walls = [time_once(make, sc) for _ in range(args.repeats)]
+        modular = load_scenario(path, [f"duration_s={args.duration}", "plant_wiring=modular"])
+        for label, make, case in (("plant + torque profile", plant_only, sc),
+                                  ("  same, plant_wiring: modular", plant_only, modular),
+                                  ("+ IMU estimator, logging 100 Hz", full_run, sc)):
+            walls = [time_once(make, case) for _ in range(args.repeats)]
             best, med = min(walls), statistics.median(walls)
             steps = sc.duration_s / sc.physics_period_s
             print(f"{path.stem:28s} {label:34s} {sc.duration_s / best:8.1f}x "

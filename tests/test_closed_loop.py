@@ -78,3 +78,28 @@ def test_paper_feedforward_changes_sae_measurably(test2_runs, payload):
     print(f"payload {payload:g} kg: SAE_n off {off:.4f}, paper K_ff {on:.4f}: "
           f"improvement {100 * change:+.2f} %")
     assert on != off and np.isfinite(change)
+
+
+def test_constraints_scenario_finds_peaks_then_scales_the_limits():
+    """Offline mode without a table: a first run without limits gives the
+    peak |F_lon| per sector; beta = min(1, 0.9 mu m_pw g / peak) is applied
+    per sector and written back into the resolved scenario."""
+    sc = load_scenario(SCENARIOS / "constraints.yaml", ["duration_s=26"])
+    res = run_scenario(sc)
+    peaks = {p.soil: p.f_long_max_n for p in res.scenario.control.limits.peaks}
+    assert set(peaks) >= {1, 2, 3}
+    m_pw = 82.0 / 4
+    mu = {1: 0.2, 2: 0.8, 3: 0.5}
+    log = res.log
+    for s, beta in res.metrics["limits"]["beta_per_sector"].items():
+        s = int(s)
+        if s in mu:
+            expected = min(1.0, 0.9 * mu[s] * m_pw * 9.81 / peaks[s])
+            assert beta == pytest.approx(expected, rel=1e-6)
+    # The MPC uses the limits the previous period computed.
+    on_gravel = np.nonzero((log["soil"] == 1) & (log["t"] > 0.5))[0]
+    assert len(on_gravel) > 100
+    prev = on_gravel - 1
+    assert np.allclose(log["v_max_cmd"][on_gravel], 0.75 * log["beta"][prev])
+    assert np.allclose(log["a_max_cmd"][on_gravel], 2.0 * log["beta"][prev])
+    assert log["beta"][on_gravel[5:]].max() < 1.0   # after the estimator and limits sample

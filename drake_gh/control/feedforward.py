@@ -1,7 +1,7 @@
 """GainScheduledFeedforward: u_ff = K_ff(s, p) tau_slope (SPEC section 5).
 
 K_ff comes from a gain-schedule YAML file (``scenarios/gains/paper.yaml``
-is the seed's Table 3; ``drake-gh identify`` writes one of the same form),
+is the seed's Table 3),
 linear in the payload p between the file's breakpoints and clamped outside
 them.  The soil s is the sector the estimator saw under the robot.  An
 optional first-order filter (time constant ``filter_tau_s``) smooths u_ff.
@@ -68,14 +68,6 @@ def load_gain_schedule(path) -> GainSchedule:
         if not all(math.isfinite(k) for k in g.k_ff):
             raise GainScheduleError(f"{p}: soils[{i}].k_ff: must be finite")
     return gs
-
-
-def write_gain_schedule(gs: GainSchedule, path) -> None:
-    from pydrake.common.yaml import yaml_dump_typed
-
-    from drake_gh.simulate import write_text
-
-    write_text(Path(path), yaml_dump_typed(gs))
 
 
 class GainScheduledFeedforward(LeafSystem):

@@ -17,6 +17,18 @@ def _add_scenario_args(p: argparse.ArgumentParser) -> None:
                         "(list items as terrain.soils[1].mu=0.9); repeatable")
 
 
+def _closed_loop_summary(m: dict) -> str:
+    out = ""
+    if "tracking" in m:
+        t = m["tracking"]
+        out += f"; SAE_n {t['SAE_n']:.3f}, SCI_n {t['SCI_n']:.2f}, J {t['J']:.2f}"
+    if "mpc" in m:
+        c = m["mpc"]
+        out += (f"; lateral error max {100 * c['lateral_error_max_m']:.1f} cm, "
+                f"MPC step median {c['step_time_median_us']:.0f} us, fallbacks {c['fallbacks']}")
+    return out
+
+
 def _cmd_run(args) -> int:
     from drake_gh.scenario import load_scenario
     from drake_gh.simulate import SimulationError, run_scenario, write_outputs
@@ -34,7 +46,8 @@ def _cmd_run(args) -> int:
           f"({m['run']['real_time_factor']:.0f}x real time); final pose "
           f"({pose['x_m']:.2f}, {pose['y_m']:.2f}) m, heading {pose['heading_deg']:.1f} deg; "
           f"distance {m['distance_m']:.2f} m; peak |F_lon|/F_max {m['peak_F_lon_over_F_max']:.2f}; "
-          f"slip {m['time_in_slip_s']:.2f} s -> {Path(args.out)}/ ({', '.join(f.name for f in files)})")
+          f"slip {m['time_in_slip_s']:.2f} s" + _closed_loop_summary(m)
+          + f" -> {Path(args.out)}/ ({', '.join(f.name for f in files)})")
     return 0
 
 

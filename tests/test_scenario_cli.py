@@ -153,3 +153,27 @@ def test_cli_run_writes_documented_outputs_deterministically(tmp_path, capsys):
     assert main(["run", str(a / "scenario.yaml"), "--out", str(tmp_path / "b"), "--quiet"]) == 0
     assert (tmp_path / "b" / "log.csv").read_text() == (a / "log.csv").read_text()
     assert not list(a.glob(".*.tmp"))
+
+
+def test_non_finite_state_is_reported_not_propagated(tmp_path, monkeypatch, capsys):
+    from drake_gh.plant.terrain_friction import TerrainFriction
+    from drake_gh.simulate import SimulationError, run_scenario
+
+    real = TerrainFriction.contact
+
+    def broken(self, w, state, tau, ground=None):
+        out = real(self, w, state, tau, ground)
+        if state[1] > 3.05:          # once the robot has moved 5 cm
+            out[4] = float("nan")
+        return out
+
+    monkeypatch.setattr(TerrainFriction, "contact", broken)
+    sc = load_scenario(SCENARIOS / "open_loop_aisle.yaml", ["duration_s=4"])
+    with pytest.raises(SimulationError, match="non-finite plant state at t = "):
+        run_scenario(sc)
+    out = tmp_path / "out"
+    rc = main(["run", str(SCENARIOS / "open_loop_aisle.yaml"), "--set", "duration_s=4",
+               "--out", str(out), "--quiet"])
+    err = capsys.readouterr().err.strip()
+    assert rc == 1 and "simulation failed: non-finite plant state" in err and "\n" not in err
+    assert not out.exists()

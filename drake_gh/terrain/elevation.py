@@ -402,6 +402,7 @@ class ImageElevation(ElevationSource):
         return i, j, u - i, v - j
 
     def height(self, x: float, y: float) -> float:
+        # _cell inlined: this runs for four wheels every physics step.
         u = (x - self.corner_min_x_m) * self._inv_res
         v = (y - self.corner_min_y_m) * self._inv_res
         if u < 0.0:

@@ -61,20 +61,22 @@ class SpeedPi(Diagram):
         filtered = gains.ref_filter_tau_s > 0.0
         a = math.exp(-h / gains.ref_filter_tau_s) if filtered else 0.0
         b = DiagramBuilder()
-        # Discrete state x = [I (2), r_f (2)] (r_f only with the filter);
-        # input v = [r (2), w (4), d = tau - u (2)].
+        # Discrete state x = [I (2), r_f (2)] (r_f only with the filter); input
+        # v = [r (2), w (4), tau (2), u (2)], the windup term K_aw (tau - u)
+        # being two blocks of the input matrix.
+        aw = np.hstack([h * kaw * I2, -h * kaw * I2])
         if filtered:
             A = np.block([[I2, h * gains.ki * s * I2], [Z2, a * I2]])
-            B = np.block([[Z2, -h * gains.ki * s * S, h * kaw * I2],
-                          [(1 - a) * I2, np.zeros((2, 4)), Z2]])
+            B = np.block([[Z2, -h * gains.ki * s * S, aw],
+                          [(1 - a) * I2, np.zeros((2, 4)), np.zeros((2, 4))]])
             n_x = 4
         else:
             A = I2
-            B = np.hstack([h * gains.ki * s * I2, -h * gains.ki * s * S, h * kaw * I2])
+            B = np.hstack([h * gains.ki * s * I2, -h * gains.ki * s * S, aw])
             n_x = 2
         pi_state = b.AddNamedSystem("pi_state", LinearSystem(
             A, B, np.eye(n_x), np.zeros((n_x, B.shape[1])), h))
-        v_in = b.AddNamedSystem("pi_inputs", Multiplexer([2, 4, 2]))
+        v_in = b.AddNamedSystem("pi_inputs", Multiplexer([2, 4, 2, 2]))
         b.Connect(v_in.get_output_port(), pi_state.get_input_port())
         # u = K_P s (r_f - S w) + I + u_ff, from [x, r, w, u_ff]
         kp = gains.kp * s
@@ -89,12 +91,8 @@ class SpeedPi(Diagram):
         sat = b.AddNamedSystem("saturation", Saturation(
             -gains.max_torque_nm * np.ones(2), gains.max_torque_nm * np.ones(2)))
         b.Connect(u.get_output_port(), sat.get_input_port())
-        d_in = b.AddNamedSystem("windup_inputs", Multiplexer([2, 2]))
-        d = b.AddNamedSystem("windup", MatrixGain(np.hstack([I2, -I2])))
-        b.Connect(sat.get_output_port(), d_in.get_input_port(0))
-        b.Connect(u.get_output_port(), d_in.get_input_port(1))
-        b.Connect(d_in.get_output_port(), d.get_input_port())
-        b.Connect(d.get_output_port(), v_in.get_input_port(2))
+        b.Connect(sat.get_output_port(), v_in.get_input_port(2))
+        b.Connect(u.get_output_port(), v_in.get_input_port(3))
 
         r = b.ExportInput(v_in.get_input_port(0), "w_ref")
         b.ConnectInput(r, u_in.get_input_port(1))

@@ -230,13 +230,18 @@ def write_log_csv(path: Path, log: dict) -> None:
 
 
 def resolved_scenario_yaml(sc: Scenario) -> str:
-    """The scenario as run, with relative file paths made absolute."""
+    """The scenario as run, with the file paths it names made absolute."""
+    def absolute(path: str) -> str:
+        return str(resolve_path(sc, path).resolve()) if path else path
+
     e = sc.terrain.elevation
-    if e.kind == "image" and e.image_path:
-        absolute = str(resolve_path(sc, e.image_path).resolve())
-        sc = dataclasses.replace(sc, terrain=dataclasses.replace(
-            sc.terrain, elevation=dataclasses.replace(e, image_path=absolute)))
-    return dump_scenario(sc)
+    terrain = dataclasses.replace(sc.terrain, elevation=dataclasses.replace(
+        e, image_path=absolute(e.image_path)))
+    ff, lim = sc.control.feedforward, sc.control.limits
+    control = dataclasses.replace(
+        sc.control, feedforward=dataclasses.replace(ff, gains_file=absolute(ff.gains_file)),
+        limits=dataclasses.replace(lim, offline_log=absolute(lim.offline_log)))
+    return dump_scenario(dataclasses.replace(sc, terrain=terrain, control=control))
 
 
 def write_outputs(result: RunResult, out_dir, plot: bool = True) -> list:

@@ -177,3 +177,21 @@ def test_non_finite_state_is_reported_not_propagated(tmp_path, monkeypatch, caps
     err = capsys.readouterr().err.strip()
     assert rc == 1 and "simulation failed: non-finite plant state" in err and "\n" not in err
     assert not out.exists()
+
+
+def test_resolved_scenario_of_a_cascade_run_reproduces_it(tmp_path):
+    args = ["run", str(SCENARIOS / "test2_sectors.yaml"), "--set", "duration_s=2", "--quiet",
+            "--no-plot", "--set", "control.feedforward.enabled=true"]
+    assert main(args + ["--out", str(tmp_path / "a")]) == 0
+    text = (tmp_path / "a" / "scenario.yaml").read_text()
+    assert str((SCENARIOS / "gains" / "paper.yaml").resolve()) in text
+    assert main(["run", str(tmp_path / "a" / "scenario.yaml"), "--out", str(tmp_path / "b"),
+                 "--quiet", "--no-plot"]) == 0
+    from drake_gh.control.limits import read_log_csv
+
+    a, b = (read_log_csv(tmp_path / d / "log.csv") for d in ("a", "b"))
+    assert a.keys() == b.keys()
+    for k in a:
+        if k in ("mpc_solve_time_s", "mpc_step_time_s"):   # wall-clock timings
+            continue
+        np.testing.assert_array_equal(a[k], b[k], err_msg=k)

@@ -35,29 +35,33 @@ def main() -> None:
     print(f"test2_sectors: {args.duration:g} s simulated, physics 1 ms, PI 1 ms, MPC 10 ms, "
           f"logging 100 Hz, {args.repeats} repeats")
     print(f"{'configuration':28s} {'best RTF':>9s} {'median RTF':>11s} {'us/step':>8s} "
-          f"{'MPC step med/p99 [us]':>22s} {'solver med/p99 [us]':>20s} {'ratio':>6s}")
+          f"{'MPC step med/p99 [us]':>22s} {'solve call med/p99':>19s} {'OSQP own med/p99':>17s} "
+          f"{'step/call':>9s} {'step/own':>8s}")
     for label, sets in (("MPC cascade", []),
                         ("+ feedforward", ["control.feedforward.enabled=true"]),
                         ("+ adaptive limits (online)", ["control.limits.enabled=true",
                                                        "control.limits.mode=online"])):
         sc = load_scenario(ROOT / "scenarios" / "test2_sectors.yaml",
                            [f"duration_s={args.duration}"] + sets)
-        walls, steps, solves = [], [], []
+        walls, steps, solves, owns = [], [], [], []
         for _ in range(args.repeats):
             t0 = time.perf_counter()
             res = run_scenario(sc)
             walls.append(res.wall_time_s)
             steps.append(res.log["mpc_step_time_s"][1:])
             solves.append(res.log["mpc_solve_time_s"][1:])
+            owns.append(res.log["mpc_solver_own_time_s"][1:])
         step = np.concatenate(steps) * 1e6
         solve = np.concatenate(solves) * 1e6
+        own = np.concatenate(owns) * 1e6
         best, med = min(walls), statistics.median(walls)
         n = sc.duration_s / sc.physics_period_s
         print(f"{label:28s} {sc.duration_s / best:8.1f}x {sc.duration_s / med:10.1f}x "
               f"{best / n * 1e6:8.1f} {np.median(step):10.0f} / {np.percentile(step, 99):5.0f}"
-              f"     {np.median(solve):8.0f} / {np.percentile(solve, 99):5.0f} "
-              f"{np.median(step) / np.median(solve):6.2f}")
-    print("targets: >= 20x real time; MPC step median <= 200 us and <= 3x the solver's time")
+              f"   {np.median(solve):7.0f} / {np.percentile(solve, 99):5.0f}"
+              f"   {np.median(own):6.0f} / {np.percentile(own, 99):5.0f}"
+              f" {np.median(step) / np.median(solve):9.2f} {np.median(step) / np.median(own):8.2f}")
+    print("targets: >= 20x real time; MPC step median <= 200 us and <= 3x the solver's own time")
 
 
 if __name__ == "__main__":

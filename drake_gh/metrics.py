@@ -67,6 +67,8 @@ def mpc_metrics(log: dict) -> dict:
         "solve_time_p99_us": round(float(np.percentile(solve, 99)) * 1e6, 1),
         "step_time_median_us": round(float(np.median(step)) * 1e6, 1),
         "step_time_p99_us": round(float(np.percentile(step, 99)) * 1e6, 1),
+        "solver_own_time_median_us": round(float(np.median(log["mpc_solver_own_time_s"])) * 1e6, 1),
+        "solver_own_time_p99_us": round(float(np.percentile(log["mpc_solver_own_time_s"], 99)) * 1e6, 1),
         "time_sampling": "one MPC step per log sample (log period = MPC period by default)",
     }
 

@@ -48,7 +48,8 @@ PI_COLUMNS = ["w_side_l", "w_side_r", "w_ref_l", "w_ref_r", "w_ref_f_l", "w_ref_
               "v_ref_cmd", "omega_ref_cmd"]
 # Added in the mpc mode.
 MPC_COLUMNS = ["mpc_solve_time_s", "mpc_step_time_s", "mpc_status", "mpc_fallbacks",
-               "v_max_cmd", "a_max_cmd", "lateral_error_m", "heading_error_rad"]
+               "v_max_cmd", "a_max_cmd", "lateral_error_m", "heading_error_rad",
+               "mpc_solver_own_time_s"]
 LIMIT_COLUMNS = ["beta"]
 
 

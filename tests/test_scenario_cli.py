@@ -192,6 +192,6 @@ def test_resolved_scenario_of_a_cascade_run_reproduces_it(tmp_path):
     a, b = (read_log_csv(tmp_path / d / "log.csv") for d in ("a", "b"))
     assert a.keys() == b.keys()
     for k in a:
-        if k in ("mpc_solve_time_s", "mpc_step_time_s"):   # wall-clock timings
+        if k in ("mpc_solve_time_s", "mpc_step_time_s", "mpc_solver_own_time_s"):  # timings
             continue
         np.testing.assert_array_equal(a[k], b[k], err_msg=k)

@@ -239,7 +239,8 @@ class MpcInfoIndex:
     A_MAX_USED = 5       # beta_a a_max [m/s^2]
     LATERAL_ERROR_M = 6  # robot left of the path positive
     HEADING_ERROR_RAD = 7
-    SIZE = 8
+    SOLVER_OWN_TIME_S = 8  # the solver's own reported time (OSQP run_time, Clarabel solve_time)
+    SIZE = 9
 
 
 _ALONG_Y_TOL = math.sin(math.radians(1.0))
@@ -690,7 +691,7 @@ class PathMpc(LeafSystem):
 
         px, py, th = self._state_in.Eval(context)[StateIndex.X:StateIndex.THETA + 1].tolist()
         ok = ok and math.isfinite(px) and math.isfinite(py) and math.isfinite(th)
-        solve_time = 0.0
+        solve_time = own_time = 0.0
         e_lat = e_head = math.nan
         s_new = s_hint
 
@@ -790,6 +791,8 @@ class PathMpc(LeafSystem):
             if skip > 0.0:
                 skip -= 1.0
             solve_time = time.perf_counter() - t_solve
+            details = self._result.get_solver_details()
+            own_time = float(getattr(details, "run_time", getattr(details, "solve_time", 0.0)))
 
         mem_out = self._mem_out
         if ok:
@@ -832,7 +835,7 @@ class PathMpc(LeafSystem):
         # In MpcInfoIndex order; the step time is taken last.
         discrete_state.set_value(self._info_idx, np.array((
             solve_time, time.perf_counter() - t_start, status, fallbacks, v_max,
-            beta_a * cfg.a_max_mps2, e_lat, e_head)))
+            beta_a * cfg.a_max_mps2, e_lat, e_head, own_time)))
         return EventStatus.Succeeded()
 
     def _check_clearance(self, sol: np.ndarray, ubc: np.ndarray) -> bool:

@@ -13,7 +13,6 @@ import argparse
 import os
 import statistics
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -45,7 +44,6 @@ def main() -> None:
                            [f"duration_s={args.duration}"] + sets)
         walls, steps, solves, owns = [], [], [], []
         for _ in range(args.repeats):
-            t0 = time.perf_counter()
             res = run_scenario(sc)
             walls.append(res.wall_time_s)
             steps.append(res.log["mpc_step_time_s"][1:])

@@ -16,7 +16,6 @@ changed for any of this: controllers see it only through its ports.
 """
 
 import dataclasses
-import math
 
 import numpy as np
 
@@ -36,7 +35,6 @@ from drake_gh.control.reference import (
     BenchmarkCommandProfile,
     PiecewiseConstantProfile,
     ReferenceTrajectory,
-    StepProfile,
     aisle_path,
     serpentine_path,
 )
@@ -44,7 +42,7 @@ from drake_gh.control.torque_profile import torque_profile_source
 from drake_gh.control.twist import twist_to_wheel_refs_system
 from drake_gh.estimation.slope_torque import SlopeTorqueEstimator
 from drake_gh.plant.plant import Plant
-from drake_gh.plant.vehicle import G, VehicleParams, vehicle_params
+from drake_gh.plant.vehicle import VehicleParams, vehicle_params
 from drake_gh.scenario import Scenario, resolve_path
 from drake_gh.terrain.ground import Ground, build_ground
 

@@ -9,12 +9,10 @@ import math
 import numpy as np
 import pytest
 
-from pydrake.systems.framework import DiagramBuilder
-
 from conftest import CONCRETE, GRAVEL, flat
 from drake_gh.plant.chassis import Chassis, ChassisStep
 from drake_gh.plant.ground_probe import GroundProbe
-from drake_gh.plant.layout import ContactIndex, GroundIndex, StateIndex
+from drake_gh.plant.layout import ContactIndex, GroundIndex
 from drake_gh.plant.terrain import Terrain
 from drake_gh.plant.terrain_friction import TerrainFriction
 from drake_gh.plant.vehicle import G, vehicle_params

@@ -55,7 +55,6 @@ def test_imu_samples_at_its_period_in_a_run():
 
 
 def make_estimator(payload=0.0, **cfg):
-    sc = flat(payload=payload)
     sc_g = scenario_from_raw({"robot": {"payload_kg": payload}}, "t.yaml")  # paper soils
     ground = build_ground(sc_g)
     return SlopeTorqueEstimator(EstimatorConfig(**cfg), vehicle_params(sc_g.robot),

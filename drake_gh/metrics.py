@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 
-from drake_gh.plant.vehicle import WHEEL_NAMES, VehicleParams
+from drake_gh.plant.vehicle import G, WHEEL_NAMES, VehicleParams
 from drake_gh.scenario import Scenario
 
 
@@ -91,7 +91,7 @@ def compute_metrics(log: dict, scenario: Scenario, vehicle: VehicleParams) -> di
             "time_s": round(float(np.count_nonzero(m) * dt), 4),
             "peak_F_lon_over_F_max": round(float(usage[m].max()), 4),
             "peak_abs_F_lon_N": round(float(np.abs(f_lon[:, m]).max()), 3),
-            "F_rmax_N": round(scenario.soil(s).mu * vehicle.mass_per_wheel_kg * 9.81, 3),
+            "F_rmax_N": round(scenario.soil(s).mu * vehicle.mass_per_wheel_kg * G, 3),
             "time_in_slip_s": round(float(np.count_nonzero(any_slip & m) * dt), 4),
         }
     theta = log["theta"]

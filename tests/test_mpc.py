@@ -327,6 +327,58 @@ def test_follows_a_row_end_u_turn():
     _assert_bounds(run, command0=(0.5, 0.0))
 
 
+def test_error_model_is_the_linearised_path_frame_kinematics():
+    # Exact error rates of path following on an arc of curvature kappa (e_x the
+    # progress error, e_y the distance from the path, e_th the heading error):
+    #   e_x' = v cos e_th / (1 - kappa e_y) - v_r,  e_y' = v sin e_th,
+    #   e_th' = omega - kappa v cos e_th / (1 - kappa e_y).
+    # The model's (A - I)/dt and B/dt are their Jacobians at e = 0, u = u_ref.
+    kappa, v_r = -0.5, 0.5
+    w_r = kappa * v_r
+
+    def rates(e, u):
+        v, w = u
+        prog = v * math.cos(e[2]) / (1.0 - kappa * e[1])
+        return np.array([prog - v_r, v * math.sin(e[2]), w - kappa * prog])
+
+    eps = 1e-7
+    jac_e = np.column_stack([(rates(eps * np.eye(3)[i], (v_r, w_r)) - rates(-eps * np.eye(3)[i], (v_r, w_r)))
+                             / (2 * eps) for i in range(3)])
+    jac_u = np.column_stack([(rates(np.zeros(3), (v_r, w_r) + eps * np.eye(2)[i])
+                              - rates(np.zeros(3), (v_r, w_r) - eps * np.eye(2)[i])) / (2 * eps)
+                             for i in range(2)])
+    mpc = PathMpc(MpcConfig(), _straight(0.5))
+    a = mpc._a_matrix(v_r, w_r, kappa)
+    b = mpc._b_matrix(kappa)
+    assert (a - np.eye(3)) / DT == pytest.approx(jac_e, abs=1e-6)
+    assert b / DT == pytest.approx(jac_u, abs=1e-6)
+    # On a straight segment the error does not couple e_x into e_y.
+    assert mpc._a_matrix(v_r, 0.0)[1, 0] == 0.0
+
+
+def test_drives_on_from_rest_beside_a_u_turn():
+    # At rest 0.21 m outside the arc of a right-hand U-turn, heading 0.22 rad inwards:
+    # where a tracking model that couples e_x into e_y (a reference moving on its own)
+    # wanted a negative speed and stayed at v = 0 for good.
+    gh = Greenhouse()
+    path = serpentine_path(gh, 2, 2, y_start=19.0, y_end=21.6)
+    traj = ReferenceTrajectory(path, StepProfile(0.0, 0.5))
+    mpc = PathMpc(MpcConfig(), traj, gh.aisle_bounds)
+    pose = (10.73, 23.34, 0.44)
+    # Hand check of the start: 2.21 m from the arc's centre (12.1, 21.6), radius 2 m.
+    assert math.hypot(pose[0] - 12.1, pose[1] - 21.6) - 2.0 == pytest.approx(0.21, abs=0.01)
+    run = kinematic_closed_loop(mpc, pose, 40.0, command=(0.0, 0.0))
+    lat = run.info[:, MpcInfoIndex.LATERAL_ERROR_M]
+    assert run.info[:, MpcInfoIndex.FALLBACKS].max() == 0.0
+    assert abs(lat[0]) == pytest.approx(0.21, abs=0.01)
+    assert run.twist[100:200, 0].min() > 0.4  # moving at about 0.5 m/s after 1 s
+    assert np.abs(lat[run.t_s > 8.0]).max() < 0.02
+    # Down the next aisle to the end of the path, at rest.
+    assert run.final_pose[:2] == pytest.approx(path.point(path.length_m)[:2], abs=0.03)
+    assert run.twist[-1, 0] == pytest.approx(0.0, abs=1e-3)
+    _assert_bounds(run, command0=(0.0, 0.0))
+
+
 def test_periodic_update_in_a_simulator():
     traj = _straight(0.5)
     b = DiagramBuilder()

@@ -5,26 +5,41 @@ arc length on the reference path and solves a small QP for the twist command
 (v, omega), held until the next update.
 
 Model
-    Unicycle ``x' = v cos th, y' = v sin th, th' = omega``, linearised about the
-    reference and written as the error in the *path frame*: with
-    ``e = (e_x, e_y, e_th)`` the longitudinal, lateral (left positive) and
-    heading error of the robot with respect to the reference pose, and
+    Unicycle ``x' = v cos th, y' = v sin th, th' = omega``, written as the
+    error in the *path frame* (Frenet): ``e_y`` the signed distance of the
+    robot from the path (left positive), ``e_th`` its heading minus the path's
+    tangent at its own projection, and ``e_x = s - s_ref`` its arc length
+    minus the reference's (progress).  On a path of curvature kappa::
+
+        e_x' = v cos e_th / (1 - kappa e_y) - v_ref
+        e_y' = v sin e_th
+        e_th' = omega - kappa v cos e_th / (1 - kappa e_y)
+
+    Linearised about the reference (e = 0, v_ref, w_ref = kappa v_ref), with
     ``du = u - u_ref`` the input deviation, forward Euler at ``dt = period_s``::
 
-        e_{k+1} = A_k e_k + B du_k + c
-        A_k = [[1, w_k dt, 0], [-w_k dt, 1, v_k dt], [0, 0, 1]]
-        B   = [[dt, 0], [0, 0], [0, dt]]
+        e_{k+1} = A_k e_k + B_k du_k + c
+        A_k = [[1, w_k dt, 0], [0, 1, v_k dt], [0, -kappa_k w_k dt, 1]]
+        B_k = [[dt, 0], [0, 0], [-kappa_k dt, dt]]
 
-    (v_k, w_k) the reference inputs.  In this frame A_k depends on the
-    reference speeds only, not on the heading, so along a straight aisle or a
-    constant-radius turn at constant speed the condensed matrices stay the same
-    from step to step and are cached; only the linear cost term and the bounds
-    change (in the world frame B would depend on theta_ref).  ``c`` is the
-    exact error rate at the current point (``v cos e_th - v_ref``,
-    ``v sin e_th``) minus the linearised one, held over the prediction: without
-    it a robot at rest with a heading error is predicted to drift sideways at
-    the *reference* speed, which made the row clearance infeasible whenever the
-    robot had slowed down near a row.
+    (v_k, w_k, kappa_k) the reference inputs and curvature.  This is the model of
+    path following: the reference point of every error is the robot's own
+    projection on the path, as it is at k = 0 (where e_x ~ 0) every period.  The
+    time-parameterised tracking model (error against a reference pose that moves
+    on its own, ``e_x' = w e_y + dv``, ``e_y' = -w e_x + v e_th``) couples e_x
+    into e_y on an arc: there it pays to fall *behind* the reference to turn
+    inwards, an e_x that the projection wipes out every period, so on a U-turn
+    that model asked for a negative speed, got v = 0 and the robot stopped for
+    good beside the arc.  On straight segments (kappa = 0) the two models are the
+    same.  A_k, B_k depend on the reference speeds and curvature only, not on the
+    heading, so along a straight aisle or a constant-radius turn at constant
+    speed the condensed matrices stay the same from step to step and are cached;
+    only the linear cost term and the bounds change (in the world frame B would
+    depend on theta_ref).  ``c`` is the exact error rate at the current point
+    (above, at the command in force) minus the linearised one, held over the
+    prediction: without it a robot at rest with a heading error is predicted to
+    drift sideways at the *reference* speed, which made the row clearance
+    infeasible whenever the robot had slowed down near a row.
 
 Reference
     ``ReferenceTrajectory``: the reference point at k = 0 is the projection
@@ -77,7 +92,9 @@ Row clearance (when ``lateral_bounds`` is given)
     width w) must keep ``x_min + d <= x_corner <= x_max - d``, d =
     ``row_clearance_m``; each corner is bounded on the side of the aisle it
     faces.  The corner's x, ``x + cx cos th - cy sin th``, is linearised in e
-    like the model, so the rows are linear.  With l = 0 this is exactly
+    like the model (on the straight segments where the clearance applies,
+    e_x and e_y are plain offsets along and across the path), so the rows are
+    linear.  With l = 0 this is exactly
     ``x_min + d + w <= x <= x_max - d - w``; with the body's half length the
     heading counts too (a robot turning towards a row swings a front corner out
     first).  Arcs (row-end turns), segments not along y and points where
@@ -487,18 +504,28 @@ class PathMpc(LeafSystem):
         p = self._terminal.get(key)
         if p is None:
             vg = max(i * step, cfg.terminal_min_speed_mps)
-            p = DiscreteAlgebraicRiccatiEquation(self._a_matrix(vg, vg * kappa), self._b,
-                                                 self._q, self._r)
+            p = DiscreteAlgebraicRiccatiEquation(self._a_matrix(vg, vg * kappa, kappa),
+                                                 self._b_matrix(kappa), self._q, self._r)
             p = 0.5 * (p + p.T)
             self._terminal[key] = p
         return p
 
-    def _a_matrix(self, v: float, w: float) -> np.ndarray:
+    def _a_matrix(self, v: float, w: float, kappa: float = 0.0) -> np.ndarray:
+        """State matrix of the path-frame error model at the reference inputs (v, w) on
+        a path of curvature kappa (module docstring, Model)."""
         dt = self._dt
-        return np.array([[1.0, w * dt, 0.0], [-w * dt, 1.0, v * dt], [0.0, 0.0, 1.0]])
+        return np.array([[1.0, w * dt, 0.0], [0.0, 1.0, v * dt], [0.0, -kappa * w * dt, 1.0]])
 
-    def _condense(self, vs, ws) -> None:
-        """Prediction and cost matrices for the reference inputs vs, ws (k = 0..N-1).
+    def _b_matrix(self, kappa: float = 0.0) -> np.ndarray:
+        """Input matrix of the error model on a path of curvature kappa."""
+        if kappa == 0.0:
+            return self._b
+        dt = self._dt
+        return np.array([[dt, 0.0], [0.0, 0.0], [-kappa * dt, dt]])
+
+    def _condense(self, vs, ws, kappas) -> None:
+        """Prediction and cost matrices for the reference inputs vs, ws and the path
+        curvatures kappas (k = 0..N-1).
 
         Predicted errors (k = 1..N, then the look-ahead points) ``= Mz z + Md d``;
         the cost is ``0.5 d' H d + (Kg z)' d``.
@@ -515,16 +542,17 @@ class PathMpc(LeafSystem):
         cz = np.zeros((3, nz))
         cz[:, self._z_c:self._z_c + 3] = np.eye(3)
         for k in range(n):
-            a = self._a_matrix(vs[k], ws[k])
-            ez = a @ ez + self._b @ self._Dz[2 * k:2 * k + 2] + cz
-            ed = a @ ed + self._b @ self._T[2 * k:2 * k + 2]
+            a = self._a_matrix(vs[k], ws[k], kappas[k])
+            b = self._b_matrix(kappas[k])
+            ez = a @ ez + b @ self._Dz[2 * k:2 * k + 2] + cz
+            ed = a @ ed + b @ self._T[2 * k:2 * k + 2]
             mz[3 * k:3 * k + 3] = ez
             md[3 * k:3 * k + 3] = ed
         # Look-ahead: the last inputs held after the horizon, same model.
         if self._ext_t:
             xi = np.eye(8)
-            xi[0:3, 0:3] = self._a_matrix(vs[n - 1], ws[n - 1])
-            xi[0:3, 3:5] = self._b
+            xi[0:3, 0:3] = self._a_matrix(vs[n - 1], ws[n - 1], kappas[n - 1])
+            xi[0:3, 3:5] = self._b_matrix(kappas[n - 1])
             xi[0:3, 5:8] = np.eye(3)
             du_last_z = self._Dz[2 * n - 2:2 * n]
             du_last_d = self._T[2 * n - 2:2 * n]
@@ -710,6 +738,7 @@ class PathMpc(LeafSystem):
             e_head = (th - thr + math.pi) % _TWO_PI - math.pi
             vs = ref.v
             ws = ref.omega
+            kappas = ref.curvature
             zl = [v_prev, w_prev, e_lon, e_lat, e_head]
             for k in range(n):
                 zl.append(vs[k])
@@ -717,16 +746,26 @@ class PathMpc(LeafSystem):
             zl.extend(ref.x[1:])
             # Model correction: the exact error rates at the current point minus
             # the linearised ones, held over the prediction.
-            zl.append(dt * v_prev * (math.cos(e_head) - 1.0))
+            kap0 = kappas[0]
+            if kap0 == 0.0:
+                c_lon = dt * v_prev * (math.cos(e_head) - 1.0)
+            else:
+                # Progress along the arc: v cos(e_th) / (1 - kappa e_y), the
+                # denominator kept away from 0 (centre of curvature).
+                den = 1.0 - kap0 * e_lat
+                if den < 0.2:
+                    den = 0.2
+                c_lon = dt * (v_prev * math.cos(e_head) / den - v_prev - kap0 * vs[0] * e_lat)
+            zl.append(c_lon)
             zl.append(dt * (v_prev * math.sin(e_head) - vs[0] * e_head))
-            zl.append(0.0)
+            zl.append(-kap0 * c_lon)
             zl.append(1.0)
             z = np.array(zl)
             self._last_z = z
 
-            key = (tuple(vs[:n]), tuple(ws[:n]))
+            key = (tuple(vs[:n]), tuple(ws[:n]), tuple(kappas[:n]))
             if key != self._model_key:
-                self._condense(vs, ws)
+                self._condense(vs, ws, kappas)
                 self._model_key = key
                 self._clear_key = None
                 self._k_dirty = True

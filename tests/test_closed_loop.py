@@ -103,3 +103,35 @@ def test_constraints_scenario_finds_peaks_then_scales_the_limits():
     assert np.allclose(log["v_max_cmd"][on_gravel], 0.75 * log["beta"][prev])
     assert np.allclose(log["a_max_cmd"][on_gravel], 2.0 * log["beta"][prev])
     assert log["beta"][on_gravel[5:]].max() < 1.0   # after the estimator and limits sample
+
+
+def test_serpentine_row_end_u_turn_on_the_full_plant():
+    """The shipped serpentine scenario, shortened to the last 4.6 m of aisle 2, the
+    north U-turn (radius 2 m, on the default soil) and 4.6 m down aisle 3."""
+    sc = load_scenario(SCENARIOS / "serpentine.yaml", [
+        "initial_pose.y_m=17.0", "command.path.length_m=4.6", "command.path.n_aisles=2",
+        "duration_s=36"])
+    res = run_scenario(sc)
+    m, log = res.metrics, res.log
+    assert m["mpc"]["fallbacks"] == 0
+    # Path: 4.6 + pi * 2 + 4.6 = 15.48 m; the robot drives the arc a little wide
+    # (the skid-steer slips sideways in the turn, which the unicycle model of the
+    # MPC does not know), so a little more, but not a detour.
+    path_m = 4.6 + 2 * np.pi + 4.6
+    assert path_m <= m["distance_m"] <= 1.05 * path_m
+    # On the arc (beyond the row ends, y > 21.6): within 0.3 m of its 2 m radius
+    # about the centre (12.1, 21.6).
+    arc = log["y"] > 21.7
+    r = np.hypot(log["x"][arc] - 12.1, log["y"][arc] - 21.6)
+    assert np.abs(r - 2.0).max() < 0.3
+    # Ends at the end of the path, (14.1, 17.0) heading -y, at rest.
+    assert m["final_pose"]["x_m"] == pytest.approx(14.1, abs=0.03)
+    assert m["final_pose"]["y_m"] == pytest.approx(17.0, abs=0.05)
+    assert m["final_pose"]["heading_deg"] == pytest.approx(-90.0, abs=2.0)
+    assert abs(log["vx"][-1]) < 0.01
+    # Reached the turn's apex, y = 21.6 + 2.
+    assert log["y"].max() == pytest.approx(23.6, abs=0.35)
+    # Back on the centre line of aisle 3 in the crop rows (y < 21.2).
+    back = (log["x"] > 13.0) & (log["y"] < 20.0)
+    assert np.abs(log["x"][back] - 14.1).max() < 0.1
+    assert np.all(np.abs(log["tau_l"]) <= 25.0 + 1e-9)

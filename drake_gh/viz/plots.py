@@ -12,8 +12,9 @@ from drake_gh.plant.vehicle import WHEEL_NAMES  # noqa: E402
 SOIL_COLOURS = {0: "#e8e8e8", 1: "#e9d7a7", 2: "#bfc5cc", 3: "#d9b98c"}
 
 
-def draw_greenhouse(ax, scenario, ground, path=None):
-    """Sectors, crop plants and (optionally) a path (x, y arrays)."""
+def draw_greenhouse(ax, scenario, ground, path=None, reference=None):
+    """Sectors, crop plants and (optionally) the robot's path and the reference
+    path (each an (x, y) pair of arrays)."""
     for z in scenario.terrain.sectors:
         ax.add_patch(Rectangle((z.x_min_m, z.y_min_m), z.x_max_m - z.x_min_m,
                                z.y_max_m - z.y_min_m, facecolor=SOIL_COLOURS.get(z.soil, "#ddd"),
@@ -23,6 +24,9 @@ def draw_greenhouse(ax, scenario, ground, path=None):
     if ground.greenhouse is not None:
         pl = ground.greenhouse.plants
         ax.scatter(pl[:, 0], pl[:, 1], s=6, c="#3a7d2c", zorder=1, label="plants")
+    if reference is not None:
+        ax.plot(reference[0], reference[1], "--", color="#1f4e79", lw=1.0, zorder=2,
+                label="reference")
     if path is not None:
         ax.plot(path[0], path[1], "-", color="#c0392b", lw=1.5, zorder=3, label="robot")
         ax.plot(path[0][0], path[1][0], "o", color="#c0392b", zorder=4)
@@ -38,7 +42,15 @@ def plot_run(result, path) -> None:
     fig = plt.figure(figsize=(13, 8.5), constrained_layout=True)
     gs = fig.add_gridspec(4, 2, width_ratios=[1.0, 1.6])
     ax_map = fig.add_subplot(gs[:, 0])
-    draw_greenhouse(ax_map, sc, result.loop.ground, (log["x"], log["y"]))
+    reference = None
+    mpc = result.loop.mpc
+    if mpc is not None:
+        ref_path = mpc.trajectory.path
+        pts = ref_path.points(np.linspace(0.0, ref_path.length_m, 400))
+        reference = (pts[:, 0], pts[:, 1])
+    draw_greenhouse(ax_map, sc, result.loop.ground, (log["x"], log["y"]), reference)
+    if reference is not None:
+        ax_map.legend(loc="lower right", fontsize=7)
     title = f"{sc.name}: path (payload {sc.robot.payload_kg:g} kg"
     if sc.command.mode != "torque_profile":
         title += ", FF " + ("on" if sc.control.feedforward.enabled else "off")

@@ -156,18 +156,23 @@ def test_cli_run_writes_documented_outputs_deterministically(tmp_path, capsys):
 
 
 def test_non_finite_state_is_reported_not_propagated(tmp_path, monkeypatch, capsys):
-    from drake_gh.plant.terrain_friction import TerrainFriction
+    from drake_gh.plant import terrain_friction
     from drake_gh.simulate import SimulationError, run_scenario
 
-    real = TerrainFriction.contact
+    real = terrain_friction.make_tyre
 
-    def broken(self, w, state, tau, ground=None):
-        out = real(self, w, state, tau, ground)
-        if state[1] > 3.05:          # once the robot has moved 5 cm
-            out[4] = float("nan")
-        return out
+    def broken_make_tyre(*args, **kwargs):
+        tyre = real(*args, **kwargs)
 
-    monkeypatch.setattr(TerrainFriction, "contact", broken)
+        def broken(soil, xi, yi, wi, tau, vx, vy, om):
+            f_lat, f_lon, load, f_max, slip = tyre(soil, xi, yi, wi, tau, vx, vy, om)
+            if wi > 1.0:             # once the wheels turn at 1 rad/s
+                f_lon = float("nan")
+            return f_lat, f_lon, load, f_max, slip
+
+        return broken
+
+    monkeypatch.setattr(terrain_friction, "make_tyre", broken_make_tyre)
     sc = load_scenario(SCENARIOS / "open_loop_aisle.yaml", ["duration_s=4"])
     with pytest.raises(SimulationError, match="non-finite plant state at t = "):
         run_scenario(sc)

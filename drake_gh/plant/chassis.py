@@ -73,8 +73,14 @@ class ChassisStep:
         self._hi = h / vehicle.yaw_inertia_kgm2
 
     def __call__(self, state, contact) -> list:
+        return self.step(*state, contact[ContactIndex.FORCE_X] + contact[ContactIndex.GRAVITY_X],
+                         contact[ContactIndex.FORCE_Y] + contact[ContactIndex.GRAVITY_Y],
+                         contact[ContactIndex.MOMENT_Z])
+
+    def step(self, x, y, theta, vx, vy, om, force_x, force_y, moment_z) -> list:
+        """The next state from the state and the total world force and moment on the body."""
         h, dl, hm = self._h, self._dl, self._hm
-        vx = (state[3] + hm * (contact[ContactIndex.FORCE_X] + contact[ContactIndex.GRAVITY_X])) * dl
-        vy = (state[4] + hm * (contact[ContactIndex.FORCE_Y] + contact[ContactIndex.GRAVITY_Y])) * dl
-        om = (state[5] + self._hi * contact[ContactIndex.MOMENT_Z]) * self._da
-        return [state[0] + h * vx, state[1] + h * vy, state[2] + h * om, vx, vy, om]
+        vx = (vx + hm * force_x) * dl
+        vy = (vy + hm * force_y) * dl
+        om = (om + self._hi * moment_z) * self._da
+        return [x + h * vx, y + h * vy, theta + h * om, vx, vy, om]

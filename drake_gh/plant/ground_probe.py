@@ -30,31 +30,41 @@ class GroundProbe:
         self._mass = vehicle.total_mass_kg
         self._fit = WheelPlaneFit(list(self._wheels)).fit
 
-    def sample(self, x: float, y: float, theta: float) -> list:
-        """The ``ground`` vector (GroundIndex layout) for a pose."""
+    def under_wheels(self, x: float, y: float, c: float, s: float) -> tuple:
+        """What the physics step needs, for a pose (x, y) with heading cosine c and sine s:
+        ``(k_1, k_2, k_3, k_4, F_gx, F_gy, pitch, sin_roll, s_x)`` with k_i the soil
+        coefficients (mu, C_D, C_rr) under wheel i, F_g the slope gravity force on the
+        body (world frame), s_x the slope of the wheel plane along the heading."""
         soil_at = self.ground.soil_map.soil_at
         coeffs = self.ground.soil_coefficients
         height = self.ground.elevation.height
-        c = math.cos(theta)
-        s = math.sin(theta)
         (x1, y1), (x2, y2), (x3, y3), (x4, y4) = self._wheels
-        p1 = (x + c * x1 - s * y1, y + s * x1 + c * y1)
-        p2 = (x + c * x2 - s * y2, y + s * x2 + c * y2)
-        p3 = (x + c * x3 - s * y3, y + s * x3 + c * y3)
-        p4 = (x + c * x4 - s * y4, y + s * x4 + c * y4)
-        m1, d1, r1 = coeffs[soil_at(*p1)]
-        m2, d2, r2 = coeffs[soil_at(*p2)]
-        m3, d3, r3 = coeffs[soil_at(*p3)]
-        m4, d4, r4 = coeffs[soil_at(*p4)]
-        _, s_x, s_y = self._fit((height(*p1), height(*p2), height(*p3), height(*p4)))
+        p1x = x + c * x1 - s * y1
+        p1y = y + s * x1 + c * y1
+        p2x = x + c * x2 - s * y2
+        p2y = y + s * x2 + c * y2
+        p3x = x + c * x3 - s * y3
+        p3y = y + s * x3 + c * y3
+        p4x = x + c * x4 - s * y4
+        p4y = y + s * x4 + c * y4
+        _, s_x, s_y = self._fit((height(p1x, p1y), height(p2x, p2y),
+                                 height(p3x, p3y), height(p4x, p4y)))
         pitch = math.atan(s_x)
         sin_roll = s_y / math.sqrt(1.0 + s_x * s_x + s_y * s_y)
         gx = -G * math.sin(pitch)
         gy = -G * math.cos(pitch) * sin_roll
         m = self._mass
-        return [m1, m2, m3, m4, d1, d2, d3, d4, r1, r2, r3, r4,
-                m * (c * gx - s * gy), m * (s * gx + c * gy),
-                pitch, math.asin(sin_roll), 100.0 * s_x, float(soil_at(x, y))]
+        return (coeffs[soil_at(p1x, p1y)], coeffs[soil_at(p2x, p2y)],
+                coeffs[soil_at(p3x, p3y)], coeffs[soil_at(p4x, p4y)],
+                m * (c * gx - s * gy), m * (s * gx + c * gy), pitch, sin_roll, s_x)
+
+    def sample(self, x: float, y: float, theta: float) -> list:
+        """The ``ground`` vector (GroundIndex layout) for a pose."""
+        (m1, d1, r1), (m2, d2, r2), (m3, d3, r3), (m4, d4, r4), fgx, fgy, pitch, sin_roll, s_x \
+            = self.under_wheels(x, y, math.cos(theta), math.sin(theta))
+        return [m1, m2, m3, m4, d1, d2, d3, d4, r1, r2, r3, r4, fgx, fgy,
+                pitch, math.asin(sin_roll), 100.0 * s_x,
+                float(self.ground.soil_map.soil_at(x, y))]
 
 
 assert GroundIndex.SIZE == 18  # the list above is written in this layout

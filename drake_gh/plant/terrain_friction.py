@@ -30,6 +30,47 @@ from drake_gh.plant.layout import ContactIndex, StateIndex
 from drake_gh.plant.vehicle import G, WHEEL_SIDE, VehicleParams
 
 
+def make_tyre(period_s: float, vehicle: VehicleParams, rolling_resistance: bool = True):
+    """The per-wheel friction law above as a function of plain floats::
+
+        tyre((mu, c_d, c_rr), x_i, y_i, w_i, tau_i, vx, vy, om)
+            -> (F_lat, F_lon, load torque, F_max, slip)
+
+    (vx, vy) the body-frame velocity of the chassis, om its yaw rate.  One
+    function for the ``contact`` port and the fused ``VehicleDynamics`` step, its
+    constants bound once (it runs four times per physics step)."""
+    h = period_s
+    m_p = vehicle.mass_per_wheel_kg
+    R = vehicle.wheel_radius_m
+    m_p_g = m_p * G
+    lat_gain = m_p / h                                   # impulse that cancels lateral speed
+    spin_gain = vehicle.wheel_spin_inertia_kgm2 / (R * h)  # Iyy alpha_des / R per rad/s
+    rr_gain = m_p_g * R if rolling_resistance else 0.0
+    tanh = math.tanh
+
+    def tyre(soil, xi, yi, wi, tau, vx, vy, om):
+        mu, c_d, c_rr = soil
+        f_max = mu * m_p_g
+        f_lat = -(vy + om * xi) * lat_gain
+        if f_lat > f_max:
+            f_lat = f_max
+        elif f_lat < -f_max:
+            f_lat = -f_max
+        t_rr = c_rr * rr_gain * tanh(100.0 * wi) if rr_gain else 0.0
+        t_eff = tau - c_d * wi - t_rr
+        f_lon = t_eff / R - spin_gain * ((vx - om * yi) / R - wi)
+        slip = 0.0
+        if f_lon > f_max:
+            f_lon = f_max
+            slip = 1.0
+        elif f_lon < -f_max:
+            f_lon = -f_max
+            slip = 1.0
+        return f_lat, f_lon, c_d * wi + t_rr + R * f_lon, f_max, slip
+
+    return tyre
+
+
 class TerrainFriction(LeafSystem):
     """Inputs ``w`` (4 wheel speeds), ``state`` (chassis), ``tau`` (motor
     torque per side L, R); output ``contact`` (ContactIndex)."""
@@ -38,13 +79,9 @@ class TerrainFriction(LeafSystem):
                  rolling_resistance: bool = True):
         super().__init__()
         self.probe = probe
-        self._h = period_s
-        self._wheel_data = tuple((x, y, side) for (x, y), side
-                                 in zip(vehicle.wheel_xy_m, WHEEL_SIDE))
-        self._m_p = vehicle.mass_per_wheel_kg
-        self._R = vehicle.wheel_radius_m
-        self._Iyy = vehicle.wheel_spin_inertia_kgm2
-        self._rr = bool(rolling_resistance)
+        self.wheel_data = tuple((x, y, side) for (x, y), side
+                                in zip(vehicle.wheel_xy_m, WHEEL_SIDE))
+        self.tyre = make_tyre(period_s, vehicle, rolling_resistance)
         assert (ContactIndex.LOAD_TORQUE, ContactIndex.FORCE_X, ContactIndex.F_LON,
                 ContactIndex.F_LAT, ContactIndex.F_MAX, ContactIndex.SLIP,
                 ContactIndex.GRAVITY_X, ContactIndex.SIZE) == (0, 4, 7, 11, 15, 19, 23, 25)
@@ -59,37 +96,21 @@ class TerrainFriction(LeafSystem):
     def contact(self, w, state, tau, ground=None) -> list:
         """The ``contact`` vector from plain sequences (used by the port and
         tests); ``ground`` (GroundIndex) defaults to the probe at the pose."""
-        h, m_p, R = self._h, self._m_p, self._R
         x, y, theta, vxw, vyw, om = state
-        if ground is None:
-            ground = self.probe.sample(x, y, theta)
         c, s = math.cos(theta), math.sin(theta)
+        if ground is None:
+            *soils, fgx, fgy = self.probe.under_wheels(x, y, c, s)[:6]
+        else:
+            soils = [(ground[i], ground[4 + i], ground[8 + i]) for i in range(4)]
+            fgx, fgy = ground[12], ground[13]
         vx = c * vxw + s * vyw
         vy = -s * vxw + c * vyw
-        m_p_g = m_p * G
-        lat_gain = m_p / h                  # impulse that cancels lateral speed
-        spin_gain = self._Iyy / (R * h)     # Iyy alpha_des / R, per rad/s of spin error
-        rr_gain = m_p_g * R if self._rr else 0.0
+        tyre = self.tyre
         load, f_lons, f_lats, f_maxs, slips = [], [], [], [], []
         fx = fy = mz = 0.0
-        for i, (xi, yi, side) in enumerate(self._wheel_data):
-            f_max = ground[i] * m_p_g
-            c_d = ground[4 + i]
-            wi = w[i]
-            f_lat = -(vy + om * xi) * lat_gain
-            if f_lat > f_max:
-                f_lat = f_max
-            elif f_lat < -f_max:
-                f_lat = -f_max
-            t_rr = ground[8 + i] * rr_gain * math.tanh(100.0 * wi) if rr_gain else 0.0
-            t_eff = tau[side] - c_d * wi - t_rr
-            f_lon = t_eff / R - spin_gain * ((vx - om * yi) / R - wi)
-            slip = 0.0
-            if f_lon > f_max:
-                f_lon, slip = f_max, 1.0
-            elif f_lon < -f_max:
-                f_lon, slip = -f_max, 1.0
-            load.append(c_d * wi + t_rr + R * f_lon)
+        for soil, (xi, yi, side), wi in zip(soils, self.wheel_data, w):
+            f_lat, f_lon, ld, f_max, slip = tyre(soil, xi, yi, wi, tau[side], vx, vy, om)
+            load.append(ld)
             f_lons.append(f_lon)
             f_lats.append(f_lat)
             f_maxs.append(f_max)
@@ -98,7 +119,7 @@ class TerrainFriction(LeafSystem):
             fy += f_lat
             mz += xi * f_lat - yi * f_lon
         return (load + [c * fx - s * fy, s * fx + c * fy, mz] + f_lons + f_lats + f_maxs
-                + slips + [ground[12], ground[13]])
+                + slips + [fgx, fgy])
 
     def _calc_contact(self, context, output):
         output.SetFromVector(self.contact(

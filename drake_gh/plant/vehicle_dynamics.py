@@ -11,13 +11,14 @@ dominates.  Set ``plant_wiring: modular`` in a scenario to run the
 separate systems instead.
 """
 
+import math
+
 from pydrake.systems.framework import LeafSystem
 
 from drake_gh.plant.chassis import ChassisStep
 from drake_gh.plant.layout import ContactIndex, N_WHEELS, StateIndex
 from drake_gh.plant.terrain_friction import TerrainFriction
 from drake_gh.plant.vehicle import VehicleParams
-from drake_gh.plant.wheel_motors import spin_update
 
 
 class VehicleDynamics(LeafSystem):
@@ -31,6 +32,10 @@ class VehicleDynamics(LeafSystem):
         super().__init__()
         self._friction = friction
         self._contact = friction.contact
+        self._tyre = friction.tyre
+        self._under_wheels = friction.probe.under_wheels
+        self._wheels = friction.wheel_data
+        assert [side for _, _, side in self._wheels] == [0, 1, 0, 1]  # LF, RF, LR, RR
         self._chassis = ChassisStep(vehicle, period_s)
         self._k = period_s / vehicle.wheel_spin_inertia_kgm2
         self._tau = self.DeclareVectorInputPort("tau", 2)
@@ -44,12 +49,32 @@ class VehicleDynamics(LeafSystem):
                                    self.input_port_ticket(self._tau.get_index())})
 
     def _step(self, context, discrete_state):
-        x = context.get_discrete_state_vector().value().tolist()
-        state, w = x[:6], x[6:]
-        tau = self._tau.Eval(context).tolist()
-        contact = self._contact(w, state, tau)
-        discrete_state.set_value(self._chassis(state, contact)
-                                 + spin_update(w, tau, contact, self._k))
+        # TerrainFriction.contact without its diagnostics, then Chassis and
+        # WheelMotors, in plain floats (tests/test_plant.py: the same numbers as
+        # the modular wiring).
+        # ``discrete_state`` holds the current state on entry (Drake's
+        # CalcDiscreteVariableUpdate contract): read and written in place.
+        xd = discrete_state.get_mutable_value()
+        X, Y, th, vxw, vyw, om, w1, w2, w3, w4 = xd.tolist()
+        tl, tr = self._tau.Eval(context).tolist()
+        c = math.cos(th)
+        s = math.sin(th)
+        k1, k2, k3, k4, fgx, fgy = self._under_wheels(X, Y, c, s)[:6]
+        vx = c * vxw + s * vyw
+        vy = -s * vxw + c * vyw
+        tyre = self._tyre
+        (x1, y1, _), (x2, y2, _), (x3, y3, _), (x4, y4, _) = self._wheels
+        a1, b1, l1, _, _ = tyre(k1, x1, y1, w1, tl, vx, vy, om)
+        a2, b2, l2, _, _ = tyre(k2, x2, y2, w2, tr, vx, vy, om)
+        a3, b3, l3, _, _ = tyre(k3, x3, y3, w3, tl, vx, vy, om)
+        a4, b4, l4, _, _ = tyre(k4, x4, y4, w4, tr, vx, vy, om)
+        fx = b1 + b2 + b3 + b4
+        fy = a1 + a2 + a3 + a4
+        mz = x1 * a1 + x2 * a2 + x3 * a3 + x4 * a4 - (y1 * b1 + y2 * b2 + y3 * b3 + y4 * b4)
+        k = self._k
+        xd[:] = self._chassis.step(
+            X, Y, th, vxw, vyw, om, c * fx - s * fy + fgx, s * fx + c * fy + fgy, mz) + [
+            w1 + k * (tl - l1), w2 + k * (tr - l2), w3 + k * (tl - l3), w4 + k * (tr - l4)]
 
     def _calc_contact(self, context, output):
         x = context.get_discrete_state_vector().value().tolist()

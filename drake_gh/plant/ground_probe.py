@@ -29,15 +29,19 @@ class GroundProbe:
             raise ValueError("GroundProbe expects four wheels")
         self._mass = vehicle.total_mass_kg
         self._fit = WheelPlaneFit(list(self._wheels)).fit
+        # Bound once: under_wheels runs every physics step.
+        self._soil_at = ground.soil_map.soil_at
+        self._coeffs = ground.soil_coefficients
+        self._height = ground.elevation.height
 
     def under_wheels(self, x: float, y: float, c: float, s: float) -> tuple:
         """What the physics step needs, for a pose (x, y) with heading cosine c and sine s:
         ``(k_1, k_2, k_3, k_4, F_gx, F_gy, pitch, sin_roll, s_x)`` with k_i the soil
         coefficients (mu, C_D, C_rr) under wheel i, F_g the slope gravity force on the
         body (world frame), s_x the slope of the wheel plane along the heading."""
-        soil_at = self.ground.soil_map.soil_at
-        coeffs = self.ground.soil_coefficients
-        height = self.ground.elevation.height
+        soil_at = self._soil_at
+        coeffs = self._coeffs
+        height = self._height
         (x1, y1), (x2, y2), (x3, y3), (x4, y4) = self._wheels
         p1x = x + c * x1 - s * y1
         p1y = y + s * x1 + c * y1
@@ -64,7 +68,7 @@ class GroundProbe:
             = self.under_wheels(x, y, math.cos(theta), math.sin(theta))
         return [m1, m2, m3, m4, d1, d2, d3, d4, r1, r2, r3, r4, fgx, fgy,
                 pitch, math.asin(sin_roll), 100.0 * s_x,
-                float(self.ground.soil_map.soil_at(x, y))]
+                float(self._soil_at(x, y))]
 
 
 assert GroundIndex.SIZE == 18  # the list above is written in this layout

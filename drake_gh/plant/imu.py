@@ -44,9 +44,10 @@ class Imu(LeafSystem):
         return tuple(e)
 
     def _sample(self, context, discrete_state):
-        g = self._ground.Eval(context)
-        k = int(round(context.get_time() / self._period))
-        n_p, n_r = self._noise_at(k)
-        discrete_state.get_mutable_vector().SetFromVector(
-            [g[GroundIndex.PITCH] + self._bias[0] + n_p,
-             g[GroundIndex.ROLL] + self._bias[1] + n_r])
+        pitch, roll = self._ground.Eval(context)[GroundIndex.PITCH:GroundIndex.ROLL + 1].tolist()
+        if self._noisy:
+            n_p, n_r = self._noise_at(int(round(context.get_time() / self._period)))
+        else:
+            n_p = n_r = 0.0
+        discrete_state.get_mutable_value()[:] = (pitch + self._bias[0] + n_p,
+                                                 roll + self._bias[1] + n_r)

@@ -33,12 +33,19 @@ class GroundProbe:
         self._soil_at = ground.soil_map.soil_at
         self._coeffs = ground.soil_coefficients
         self._height = ground.elevation.height
+        # One-entry memo of under_wheels: the Terrain port (IMU, estimator, logs)
+        # and the next physics step ask for the same pose.
+        self._last_pose = None
+        self._last = None
 
     def under_wheels(self, x: float, y: float, c: float, s: float) -> tuple:
         """What the physics step needs, for a pose (x, y) with heading cosine c and sine s:
         ``(k_1, k_2, k_3, k_4, F_gx, F_gy, pitch, sin_roll, s_x)`` with k_i the soil
         coefficients (mu, C_D, C_rr) under wheel i, F_g the slope gravity force on the
         body (world frame), s_x the slope of the wheel plane along the heading."""
+        pose = (x, y, c, s)
+        if pose == self._last_pose:
+            return self._last
         soil_at = self._soil_at
         coeffs = self._coeffs
         height = self._height
@@ -58,9 +65,12 @@ class GroundProbe:
         gx = -G * math.sin(pitch)
         gy = -G * math.cos(pitch) * sin_roll
         m = self._mass
-        return (coeffs[soil_at(p1x, p1y)], coeffs[soil_at(p2x, p2y)],
-                coeffs[soil_at(p3x, p3y)], coeffs[soil_at(p4x, p4y)],
-                m * (c * gx - s * gy), m * (s * gx + c * gy), pitch, sin_roll, s_x)
+        out = (coeffs[soil_at(p1x, p1y)], coeffs[soil_at(p2x, p2y)],
+               coeffs[soil_at(p3x, p3y)], coeffs[soil_at(p4x, p4y)],
+               m * (c * gx - s * gy), m * (s * gx + c * gy), pitch, sin_roll, s_x)
+        self._last_pose = pose
+        self._last = out
+        return out
 
     def sample(self, x: float, y: float, theta: float) -> list:
         """The ``ground`` vector (GroundIndex layout) for a pose."""

@@ -76,6 +76,31 @@ def _cmd_reproduce(args) -> int:
     return 0
 
 
+def _cmd_identify(args) -> int:
+    from drake_gh.experiments.identify import (IdentificationConfig, identify, table_markdown,
+                                               write_identification)
+    from drake_gh.scenario import load_scenario
+
+    base = load_scenario(args.scenario, args.overrides)
+    cfg = IdentificationConfig()
+    if args.payloads is not None:
+        cfg.payloads_kg = args.payloads
+    if args.grades is not None:
+        cfg.grades_pct = args.grades
+    if args.torque_nm is not None:
+        cfg.torque_nm = args.torque_nm
+    say = None if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
+    try:
+        result = identify(base, cfg, progress=say)
+    except (RuntimeError, ValueError) as err:
+        print(f"{args.scenario}: identification failed: {err}", file=sys.stderr)
+        return 1
+    files = write_identification(result, args.out, f"drake-gh identify {args.scenario}")
+    print(table_markdown(result), end="")
+    print(f"-> {', '.join(str(f) for f in files)}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="drake-gh",
@@ -101,6 +126,20 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--write-runs", action="store_true", help="also write each run's outputs")
     rep.add_argument("--quiet", action="store_true")
     rep.set_defaults(func=_cmd_reproduce)
+    ide = sub.add_parser("identify", help="SPEC section 7 identification: K_m, tau_m, K_s(s, p) "
+                                          "and K_ff(s, p) as a gain-schedule file")
+    ide.add_argument("scenario", nargs="?", default="scenarios/test2_sectors.yaml",
+                     help="base scenario: vehicle, soils, estimator (default: %(default)s)")
+    ide.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                     help="override a key of the base scenario")
+    ide.add_argument("--out", required=True, help="output folder")
+    ide.add_argument("--payloads", type=float, nargs="+", metavar="KG",
+                     help="payloads [kg] (default 0 70)")
+    ide.add_argument("--grades", type=float, nargs="+", metavar="PCT",
+                     help="constant grades [%%] (default -4 -2 0 2 4)")
+    ide.add_argument("--torque-nm", type=float, help="held torque per wheel (default 10)")
+    ide.add_argument("--quiet", action="store_true")
+    ide.set_defaults(func=_cmd_identify)
     return parser
 
 

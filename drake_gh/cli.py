@@ -92,7 +92,13 @@ def _cmd_identify(args) -> int:
     say = None if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
     try:
         result = identify(base, cfg, progress=say)
-    except (RuntimeError, ValueError) as err:
+    except ValueError as err:  # a bad option: "<field>: message"
+        field, _, msg = str(err).partition(": ")
+        option = {"grades_pct": "--grades", "payloads_kg": "--payloads",
+                  "torque_nm": "--torque-nm"}.get(field, field)
+        print(f"drake-gh identify: {option}: {msg}", file=sys.stderr)
+        return 2
+    except RuntimeError as err:
         print(f"{args.scenario}: identification failed: {err}", file=sys.stderr)
         return 1
     files = write_identification(result, args.out, f"drake-gh identify {args.scenario}")

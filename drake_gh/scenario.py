@@ -697,6 +697,24 @@ def validate(sc: Scenario, source: str) -> None:
     _require(pa.n_aisles >= 1, source, "command.path.n_aisles", f"must be >= 1, got {pa.n_aisles}")
     _require(pa.turn_radius_m > 0, source, "command.path.turn_radius_m",
              f"must be > 0, got {_fmt(pa.turn_radius_m)}")
+    if c.mode == "mpc" and pa.kind == "serpentine":
+        gh = sc.terrain.greenhouse
+        _require(gh.enabled, source, "command.path.kind",
+                 "a serpentine path runs through the greenhouse aisles: "
+                 "terrain.greenhouse.enabled must be true")
+        _require(pa.turn_radius_m <= 0.5 * gh.aisle_pitch_m, source, "command.path.turn_radius_m",
+                 f"must be <= half the aisle pitch ({_fmt(0.5 * gh.aisle_pitch_m)}), "
+                 f"got {_fmt(pa.turn_radius_m)}")
+        from drake_gh.terrain.greenhouse import GreenhouseLayout
+
+        # The path starts in the aisle nearest to the initial pose (closed_loop.make_path).
+        x0 = GreenhouseLayout.first_aisle_x_m
+        first = min(range(gh.n_aisles),
+                    key=lambda k: abs(x0 + k * gh.aisle_pitch_m - sc.initial_pose.x_m))
+        _require(first + pa.n_aisles <= gh.n_aisles, source, "command.path.n_aisles",
+                 f"{pa.n_aisles} aisles from aisle {first} (x = "
+                 f"{_fmt(x0 + first * gh.aisle_pitch_m)}, nearest to the initial pose) run past "
+                 f"the last of the greenhouse's {gh.n_aisles}")
 
     pi = sc.control.pi
     for name in ("kp", "ki", "k_aw", "ref_filter_tau_s"):

@@ -80,6 +80,19 @@ def test_identify_command_line(tmp_path, capsys):
     assert {f.name for f in out.iterdir()} == {"identification.json", "table.md", "gains.yaml",
                                                "identification.png"}
     assert load_gain_schedule(out / "gains.yaml").name == "identified"
+    capsys.readouterr()
     bad = main(["identify", "--out", str(tmp_path / "bad"), "--set", "robot.payload_kg=90"])
     assert bad == 2 and not (tmp_path / "bad").exists()
     assert "robot.payload_kg: must be in [0, 75], got 90" in capsys.readouterr().err
+    bad = main(["identify", "--out", str(tmp_path / "bad"), "--grades", "2"])
+    err = capsys.readouterr().err.strip()
+    assert bad == 2 and not (tmp_path / "bad").exists()
+    assert err == "drake-gh identify: --grades: needs at least two different grades, got [2.0]"
+
+
+def test_a_torque_that_cannot_climb_is_reported(tmp_path, capsys):
+    base = _base()
+    cfg = IdentificationConfig(payloads_kg=[70.0], grades_pct=[-4.0, 4.0], torque_nm=0.5,
+                               settle_s=10.0)
+    with pytest.raises(RuntimeError, match="does not drive up the grade at 0.5 N m"):
+        slope_gain(base, _soil(base, "gravel_sand"), 70.0, cfg)

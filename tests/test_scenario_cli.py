@@ -65,6 +65,14 @@ BAD = [
     ("control: {feedforward: {enabled: true, gains_file: nope.yaml}}",
      "control.feedforward.gains_file:"),
     ("control: {limits: {safety_factor: 1.5}}", "control.limits.safety_factor: must be in (0, 1]"),
+    # a serpentine needs the greenhouse, a turn that fits the pitch and enough aisles
+    ("initial_pose: {x_m: 10.1}\ncommand: {mode: mpc, path: {kind: serpentine, n_aisles: 4}}",
+     "command.path.n_aisles: 4 aisles from aisle 2 (x = 10.1, nearest to the initial pose) run "
+     "past the last of the greenhouse's 5"),
+    ("command: {mode: mpc, path: {kind: serpentine, turn_radius_m: 2.5}}",
+     "command.path.turn_radius_m: must be <= half the aisle pitch (2), got 2.5"),
+    ("terrain: {greenhouse: {enabled: false}}\ncommand: {mode: mpc, path: {kind: serpentine}}",
+     "command.path.kind: a serpentine path runs through the greenhouse aisles"),
 ]
 
 

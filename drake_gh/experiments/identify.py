@@ -128,6 +128,10 @@ def slope_gain(base: Scenario, soil, payload_kg: float, cfg: IdentificationConfi
         w = _steady(t, _wheel_speed(log), sc.duration_s, cfg, sc.name)
         ts = _steady(t, 0.5 * (log["tau_slope_l"] + log["tau_slope_r"]), sc.duration_s, cfg,
                      sc.name + " (tau_slope)")
+        if not w > 0.1:
+            raise RuntimeError(f"{sc.name}: the robot does not drive up the grade at "
+                               f"{tq:g} N m per wheel (steady wheel speed {w:.3g} rad/s); "
+                               "raise the held torque")
         points.append({"grade_pct": g, "w_ss_radps": w, "tau_slope_nm": ts})
     x = np.array([p["tau_slope_nm"] for p in points])
     y = np.array([p["w_ss_radps"] for p in points])
@@ -141,10 +145,18 @@ def identify(base: Scenario, cfg: IdentificationConfig | None = None, progress=N
     """Runs (a)-(c) for every soil of the base scenario (its table and its default
     soil) and every payload; returns the numbers (see module docstring)."""
     cfg = cfg or IdentificationConfig()
+    if len(set(cfg.grades_pct)) < 2:
+        raise ValueError(f"grades_pct: needs at least two different grades, got {cfg.grades_pct}")
+    if any(abs(g) > 30.0 for g in cfg.grades_pct):
+        raise ValueError(f"grades_pct: must be within +-30 %, got {cfg.grades_pct}")
+    if any(not 0.0 <= p <= 75.0 for p in cfg.payloads_kg):
+        raise ValueError(f"payloads_kg: must be in [0, 75] kg, got {cfg.payloads_kg}")
+    if not cfg.torque_nm > 0:
+        raise ValueError(f"torque_nm: must be > 0, got {cfg.torque_nm}")
     soils = list(base.terrain.soils) + [base.terrain.default_soil]
     by_name = {s.name: s for s in soils}
     if cfg.step_soil not in by_name:
-        raise ValueError(f"step_soil {cfg.step_soil!r} is not a soil of the scenario "
+        raise ValueError(f"step_soil: {cfg.step_soil!r} is not a soil of the scenario "
                          f"({', '.join(by_name)})")
     say = progress or (lambda msg: None)
     motor = {}

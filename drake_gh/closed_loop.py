@@ -141,7 +141,8 @@ def build_closed_loop(scenario: Scenario, ground: Ground | None = None,
         else:  # mpc
             from drake_gh.control.mpc import PathMpc
 
-            trajectory = ReferenceTrajectory(make_path(sc, ground), make_profile(sc))
+            trajectory = ReferenceTrajectory(make_path(sc, ground), make_profile(sc),
+                                             turn_speed_mps=sc.command.path.turn_speed_mps)
             bounds = ground.greenhouse.aisle_bounds if ground.greenhouse is not None else None
             mpc = b.AddNamedSystem("path_mpc", PathMpc(
                 sc.control.mpc, trajectory, bounds,

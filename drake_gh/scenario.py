@@ -226,6 +226,8 @@ class PathConfig:
     length_m: float = 18.0
     n_aisles: int = 2
     turn_radius_m: float = 2.0
+    # Speed cap on the row-end turns (reached at 0.5 m/s^2 before each turn); 0 = none.
+    turn_speed_mps: float = 0.0
 
 
 @dataclass
@@ -697,6 +699,8 @@ def validate(sc: Scenario, source: str) -> None:
     _require(pa.n_aisles >= 1, source, "command.path.n_aisles", f"must be >= 1, got {pa.n_aisles}")
     _require(pa.turn_radius_m > 0, source, "command.path.turn_radius_m",
              f"must be > 0, got {_fmt(pa.turn_radius_m)}")
+    _require(pa.turn_speed_mps >= 0, source, "command.path.turn_speed_mps",
+             f"must be >= 0, got {_fmt(pa.turn_speed_mps)}")
     if c.mode == "mpc" and pa.kind == "serpentine":
         gh = sc.terrain.greenhouse
         _require(gh.enabled, source, "command.path.kind",

@@ -12,7 +12,7 @@
 name: serpentine
 description: MPC cascade through three aisles with two row-end U-turns
 seed: 0
-duration_s: 160.0
+duration_s: 195.0
 physics_period_s: 0.001
 log_period_s: 0.01
 robot:
@@ -23,7 +23,9 @@ initial_pose: {x_m: 10.1, y_m: 1.0, heading_deg: 90.0}
 command:
   mode: mpc
   profile: {kind: step, t_step_s: 1.0, v_mps: 0.5}
-  path: {kind: serpentine, length_m: 20.6, n_aisles: 3, turn_radius_m: 2.0}
+  # 0.5 m/s in the aisles, 0.3 m/s in the turns (yaw authority is scarce on the
+  # default soil: at 0.5 m/s the robot lags the turn and drives it wider).
+  path: {kind: serpentine, length_m: 20.6, n_aisles: 3, turn_radius_m: 2.0, turn_speed_mps: 0.3}
 control:
   pi: {ref_filter_tau_s: 0.0}
   feedforward: {enabled: false, gains_file: gains/paper.yaml}

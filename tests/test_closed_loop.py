@@ -107,10 +107,10 @@ def test_constraints_scenario_finds_peaks_then_scales_the_limits():
 
 def test_serpentine_row_end_u_turn_on_the_full_plant():
     """The shipped serpentine scenario, shortened to the last 4.6 m of aisle 2, the
-    north U-turn (radius 2 m, on the default soil) and 4.6 m down aisle 3."""
+    north U-turn (radius 2 m, on the default soil, at 0.3 m/s) and 4.6 m down aisle 3."""
     sc = load_scenario(SCENARIOS / "serpentine.yaml", [
         "initial_pose.y_m=17.0", "command.path.length_m=4.6", "command.path.n_aisles=2",
-        "duration_s=36"])
+        "duration_s=45"])
     res = run_scenario(sc)
     m, log = res.metrics, res.log
     assert m["mpc"]["fallbacks"] == 0
@@ -119,11 +119,12 @@ def test_serpentine_row_end_u_turn_on_the_full_plant():
     # MPC does not know), so a little more, but not a detour.
     path_m = 4.6 + 2 * np.pi + 4.6
     assert path_m <= m["distance_m"] <= 1.05 * path_m
-    # On the arc (beyond the row ends, y > 21.6): within 0.3 m of its 2 m radius
-    # about the centre (12.1, 21.6).
+    # On the arc (beyond the row ends, y > 21.6): within 0.2 m of its 2 m radius
+    # about the centre (12.1, 21.6), at the turn speed.
     arc = log["y"] > 21.7
     r = np.hypot(log["x"][arc] - 12.1, log["y"][arc] - 21.6)
-    assert np.abs(r - 2.0).max() < 0.3
+    assert np.abs(r - 2.0).max() < 0.2
+    assert np.median(log["v_ref_cmd"][arc]) == pytest.approx(0.3, abs=0.02)
     # Ends at the end of the path, (14.1, 17.0) heading -y, at rest.
     assert m["final_pose"]["x_m"] == pytest.approx(14.1, abs=0.03)
     assert m["final_pose"]["y_m"] == pytest.approx(17.0, abs=0.05)

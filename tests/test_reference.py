@@ -236,3 +236,29 @@ def test_track_is_project_then_horizon():
         assert s0 == pytest.approx(s_true, abs=1e-9)
         for name in ("s", "x", "y", "theta", "v", "omega"):
             assert getattr(a, name) == pytest.approx(getattr(b, name), abs=1e-12), (s_true, name)
+
+
+def test_turn_speed_caps_arcs_and_slows_down_before_them():
+    # 1 m straight, then a half circle of radius 2 m (s 1 .. 1 + 2 pi), then 1 m.
+    path = ReferencePath.start_at(0.0, 0.0, 0.0).line(1.0).arc(2.0, 180.0).line(1.0)
+    traj = ReferenceTrajectory(path, StepProfile(0.0, 0.5), stop_decel_mps2=0.5,
+                               turn_speed_mps=0.3)
+    assert traj.speed(2.0, 5.0) == pytest.approx(0.3)           # on the arc
+    # 0.1 m before the arc: sqrt(0.3^2 + 2 * 0.5 * 0.1) = 0.4359; 1 m before: not binding.
+    assert traj.speed(0.9, 5.0) == pytest.approx(math.sqrt(0.09 + 0.1))
+    assert traj.speed(0.0, 5.0) == 0.5
+    # After the last arc the profile's speed again, then the stop at the end.
+    assert traj.speed(1.0 + 2 * math.pi + 0.2, 5.0) == 0.5
+    assert traj.speed(path.length_m - 0.1, 5.0) == pytest.approx(math.sqrt(2 * 0.5 * 0.1))
+    # The horizon (fast path on the straight, general loop near the arc) agrees with speed().
+    for s0 in (0.0, 0.5, 0.9, 0.99, 3.0):
+        h = traj.horizon(s0, 5.0, 0.01, 5)
+        assert h.v == pytest.approx([traj.speed(sk, 5.0) for sk in h.s], abs=1e-12), s0
+    # Without a deceleration the cap starts where the arc does.
+    abrupt = ReferenceTrajectory(path, StepProfile(0.0, 0.5), stop_decel_mps2=0.0,
+                                 turn_speed_mps=0.3)
+    assert abrupt.speed(0.99, 5.0) == 0.5 and abrupt.speed(1.01, 5.0) == pytest.approx(0.3)
+    # No turn speed: the profile's.
+    assert ReferenceTrajectory(path, StepProfile(0.0, 0.5)).speed(2.0, 5.0) == 0.5
+    with pytest.raises(ValueError):
+        ReferenceTrajectory(path, StepProfile(0.0, 0.5), turn_speed_mps=-1.0)

@@ -71,6 +71,7 @@ BAD = [
      "past the last of the greenhouse's 5"),
     ("command: {mode: mpc, path: {kind: serpentine, turn_radius_m: 2.5}}",
      "command.path.turn_radius_m: must be <= half the aisle pitch (2), got 2.5"),
+    ("command: {path: {turn_speed_mps: -0.1}}", "command.path.turn_speed_mps: must be >= 0, got -0.1"),
     ("terrain: {greenhouse: {enabled: false}}\ncommand: {mode: mpc, path: {kind: serpentine}}",
      "command.path.kind: a serpentine path runs through the greenhouse aisles"),
 ]

@@ -22,7 +22,9 @@ Reference trajectory
     on the spot, as in the benchmark's command profile) has no path to follow
     and is not used here; it is meant for open-loop twist commands.
     Near the end of the path the speed is capped so that the reference stops
-    at the end with a constant deceleration.
+    at the end with a constant deceleration; with a turn speed, it is capped
+    on every arc (row-end turns) and slows down to it, at the same
+    deceleration, before the arc begins.
 """
 
 from __future__ import annotations
@@ -435,17 +437,28 @@ class ReferenceTrajectory:
 
     ``stop_decel_mps2``: the reference speed is capped at sqrt(2 a (L - s)) so that
     it comes to rest at the path's end (0 disables the cap; the speed then drops to
-    zero at the end).
+    zero at the end).  ``turn_speed_mps`` (0: none): the speed cap on arcs; before
+    an arc the speed is capped at sqrt(v_turn^2 + 2 a d), d the distance to the
+    arc, so the reference reaches the turn speed where the arc begins (a =
+    ``stop_decel_mps2``; with 0, the cap starts at the arc).
     """
 
-    def __init__(self, path: ReferencePath, profile, stop_decel_mps2: float = 0.5):
+    def __init__(self, path: ReferencePath, profile, stop_decel_mps2: float = 0.5,
+                 turn_speed_mps: float = 0.0):
         if path.length_m <= 0:
             raise ValueError("the reference path is empty")
         if not stop_decel_mps2 >= 0:
             raise ValueError(f"stop_decel_mps2 must be >= 0, got {stop_decel_mps2!r}")
+        if not turn_speed_mps >= 0:
+            raise ValueError(f"turn_speed_mps must be >= 0, got {turn_speed_mps!r}")
         self.path = path
         self.profile = profile
         self.stop_decel_mps2 = float(stop_decel_mps2)
+        self.turn_speed_mps = float(turn_speed_mps)
+        arcs = [seg for seg in path.segments if seg.is_arc] if turn_speed_mps > 0 else []
+        self._arc_starts = [seg.s0_m for seg in arcs]
+        self._arc_ends = [seg.s0_m + seg.length_m for seg in arcs]
+        self._vt2 = self.turn_speed_mps ** 2
         # A profile's scalar speed function: .v(t) when it has one, else its call.
         v_fn = getattr(profile, "v", None)
         self._v_of_t = v_fn if callable(v_fn) else (lambda t: float(profile(t)[0]))
@@ -486,8 +499,21 @@ class ReferenceTrajectory:
         self.horizon(s0, t, dt, n, out)
         return s0
 
+    def turn_cap_sq(self, s: float) -> float:
+        """Square of the turn-speed cap at arc length s (inf where there is none)."""
+        starts = self._arc_starts
+        if not starts:
+            return math.inf
+        i = bisect.bisect_right(starts, s) - 1
+        if i >= 0 and s < self._arc_ends[i]:
+            return self._vt2
+        if i + 1 < len(starts) and self.stop_decel_mps2 > 0.0:
+            return self._vt2 + 2.0 * self.stop_decel_mps2 * (starts[i + 1] - s)
+        return math.inf  # (no deceleration: the cap starts where the arc does)
+
     def speed(self, s: float, t: float) -> float:
-        """Reference speed at arc length s and time t: the profile's, capped to stop at the end."""
+        """Reference speed at arc length s and time t: the profile's, capped to stop at
+        the end (and to the turn speed on and before arcs)."""
         v = self._v_of_t(t)
         rest = self.path.length_m - s
         if rest <= 0.0:
@@ -496,6 +522,8 @@ class ReferenceTrajectory:
             cap = math.sqrt(2.0 * self.stop_decel_mps2 * rest)
             if v > cap:
                 v = cap
+        if v * v > self.turn_cap_sq(s):
+            v = math.sqrt(self.turn_cap_sq(s))
         return v
 
     def horizon(self, s0: float, t: float, dt: float, n: int,
@@ -511,6 +539,8 @@ class ReferenceTrajectory:
         length = self.path.length_m
         v_of_t = self._v_of_t
         two_a = 2.0 * self.stop_decel_mps2
+        turn = bool(self._arc_starts)
+        turn_cap_sq = self.turn_cap_sq
         hs, hx, hy, hth, hk, hv, hw, hseg = (h.s, h.x, h.y, h.theta, h.curvature, h.v,
                                              h.omega, h.segment)
         s = 0.0 if s0 < 0.0 else (length if s0 > length else s0)
@@ -526,7 +556,7 @@ class ReferenceTrajectory:
             s_n = s + n * v * dt
             rest = length - s_n
             if s_n <= seg.s0_m + seg.length_m and rest > 0.0 and not (
-                    two_a > 0.0 and v * v > two_a * rest):
+                    two_a > 0.0 and v * v > two_a * rest) and v * v <= self.turn_cap_sq(s_n):
                 x0 = seg.x0_m - seg.s0_m * seg.cos0
                 y0 = seg.y0_m - seg.s0_m * seg.sin0
                 c = seg.cos0
@@ -553,6 +583,8 @@ class ReferenceTrajectory:
                 v = v_of_t(t + k * dt)
                 if two_a > 0.0 and v * v > two_a * rest:
                     v = math.sqrt(two_a * rest)
+                if turn and v * v > turn_cap_sq(s):
+                    v = math.sqrt(turn_cap_sq(s))
             while i < last_seg and s >= starts[i + 1]:
                 i += 1
             seg = segs[i]

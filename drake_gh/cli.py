@@ -53,11 +53,14 @@ def _cmd_run(args) -> int:
 
 def _cmd_diagram(args) -> int:
     from drake_gh.scenario import load_scenario
-    from drake_gh.viz.diagram_export import DiagramExportError, export_diagram
+    from drake_gh.viz.diagram_export import DiagramExportError, DiagramFormatError, export_diagram
 
     sc = load_scenario(args.scenario, args.overrides)
     try:
         files = export_diagram(sc, args.out, args.depth)
+    except DiagramFormatError as err:
+        print(f"{args.scenario}: {err}", file=sys.stderr)
+        return 2
     except DiagramExportError as err:
         print(f"{args.scenario}: {err}", file=sys.stderr)
         return 1

@@ -30,3 +30,11 @@ def test_cli_renders_svg(tmp_path, capsys):
     text = out.read_text()
     assert text.lstrip().startswith("<?xml") and "<svg" in text and "vehicle_dynamics" in text
     assert (tmp_path / "d.dot").exists()
+
+
+def test_cli_refuses_an_unknown_picture_format_and_writes_nothing(tmp_path, capsys):
+    out = tmp_path / "d.xyz"
+    assert main(["diagram", str(SCENARIOS / "open_loop_aisle.yaml"), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "unknown picture format 'xyz' (use .dot, .svg or .png)" in err and "\n" not in err
+    assert list(tmp_path.iterdir()) == []

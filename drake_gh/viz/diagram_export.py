@@ -13,6 +13,10 @@ class DiagramExportError(RuntimeError):
     pass
 
 
+class DiagramFormatError(DiagramExportError):
+    """The output file's extension is not a format this exports (bad input)."""
+
+
 def diagram_dot(scenario: Scenario, max_depth: int = 2) -> str:
     loop = build_closed_loop(scenario)
     return loop.diagram.GetGraphvizString(max_depth=max_depth)
@@ -23,14 +27,14 @@ def export_diagram(scenario: Scenario, out_path, max_depth: int = 2) -> list:
     from drake_gh.simulate import write_text, _atomic_write
 
     out = Path(out_path)
-    dot_text = diagram_dot(scenario, max_depth)
     fmt = out.suffix.lstrip(".").lower()
+    if fmt not in ("dot", "svg", "png"):
+        raise DiagramFormatError(f"{out}: unknown picture format {fmt!r} (use .dot, .svg or .png)")
+    dot_text = diagram_dot(scenario, max_depth)
     dot_path = out.with_suffix(".dot")
     write_text(dot_path, dot_text)
     if fmt == "dot":
         return [dot_path]
-    if fmt not in ("svg", "png"):
-        raise DiagramExportError(f"{out}: unknown picture format {fmt!r} (use .dot, .svg or .png)")
     exe = shutil.which("dot")
     if exe is None:
         raise DiagramExportError("rendering needs Graphviz's 'dot' (Debian package graphviz); "

@@ -110,6 +110,29 @@ def _cmd_identify(args) -> int:
     return 0
 
 
+def _cmd_sweep(args) -> int:
+    from drake_gh.experiments.sweep import run_sweep
+    from drake_gh.scenario import ScenarioError
+
+    if args.jobs < 1:
+        print(f"drake-gh sweep: --jobs: must be >= 1, got {args.jobs}", file=sys.stderr)
+        return 2
+    say = None if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
+    try:
+        out = run_sweep(args.scenario, args.vary, args.out, args.overrides, jobs=args.jobs,
+                        write_runs=args.write_runs, progress=say)
+    except ScenarioError:
+        raise  # one line naming the file, the key and the case (main)
+    except ValueError as err:  # a malformed --vary
+        print(f"drake-gh sweep: {err}", file=sys.stderr)
+        return 2
+    failed = [c["case"] for c in out["cases"] if c["error"]]
+    print(f"{len(out['cases'])} cases, {len(failed)} failed"
+          + (f" ({', '.join(failed)})" if failed else "")
+          + f" -> {', '.join(str(f) for f in out['files'])}")
+    return 1 if failed else 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="drake-gh",
@@ -149,6 +172,17 @@ def build_parser() -> argparse.ArgumentParser:
     ide.add_argument("--torque-nm", type=float, help="held torque per wheel (default 10)")
     ide.add_argument("--quiet", action="store_true")
     ide.set_defaults(func=_cmd_identify)
+    swp = sub.add_parser("sweep", help="run the Cartesian product of --vary lists of one "
+                                       "scenario; writes sweep.csv and sweep.json")
+    _add_scenario_args(swp)
+    swp.add_argument("--vary", action="append", required=True, metavar="KEY=V1,V2,...",
+                     help="a key and its values, e.g. --vary robot.payload_kg=0,35,70; repeatable")
+    swp.add_argument("--out", required=True, help="output folder")
+    swp.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
+    swp.add_argument("--write-runs", action="store_true",
+                     help="also write each case's run outputs in DIR/case_NNN/")
+    swp.add_argument("--quiet", action="store_true")
+    swp.set_defaults(func=_cmd_sweep)
     return parser
 
 

@@ -133,6 +133,18 @@ def _cmd_sweep(args) -> int:
     return 1 if failed else 0
 
 
+def _cmd_replay(args) -> int:
+    from drake_gh.viz.replay import ReplayError, write_replay
+
+    try:
+        out = write_replay(args.run_dir, args.out, fps=args.fps)
+    except ReplayError as err:
+        print(str(err), file=sys.stderr)
+        return 2
+    print(f"replay -> {out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="drake-gh",
@@ -183,6 +195,12 @@ def build_parser() -> argparse.ArgumentParser:
                      help="also write each case's run outputs in DIR/case_NNN/")
     swp.add_argument("--quiet", action="store_true")
     swp.set_defaults(func=_cmd_sweep)
+    rpl = sub.add_parser("replay", help="a run in 3D: Meshcat static HTML of the terrain, "
+                                        "the plants, the paths and the animated robot")
+    rpl.add_argument("run_dir", help="output folder of a run (scenario.yaml, log.csv)")
+    rpl.add_argument("--out", help="HTML file (default RUN_DIR/replay.html)")
+    rpl.add_argument("--fps", type=float, default=20.0, help="animation frames per second")
+    rpl.set_defaults(func=_cmd_replay)
     return parser
 
 

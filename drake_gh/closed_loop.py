@@ -78,8 +78,7 @@ def make_path(sc: Scenario, ground: Ground):
     if c.kind == "aisle":
         return aisle_path((pose.x_m, pose.y_m), pose.heading_deg, c.length_m)
     gh = ground.greenhouse
-    xs = gh.aisle_centres_x()
-    first = int(np.argmin([abs(x - pose.x_m) for x in xs]))
+    first = gh.layout.nearest_aisle(pose.x_m)
     return serpentine_path(gh, first, c.n_aisles, pose.y_m, pose.y_m + c.length_m,
                            c.turn_radius_m)
 

@@ -654,6 +654,8 @@ def validate(sc: Scenario, source: str) -> None:
     _require(g.n_aisles >= 1, source, "terrain.greenhouse.n_aisles", f"must be >= 1, got {g.n_aisles}")
     _require(g.aisle_pitch_m > 0, source, "terrain.greenhouse.aisle_pitch_m",
              f"must be > 0, got {_fmt(g.aisle_pitch_m)}")
+    _require(g.plant_jitter_m >= 0, source, "terrain.greenhouse.plant_jitter_m",
+             f"must be >= 0, got {_fmt(g.plant_jitter_m)}")
 
     imu = sc.imu
     _require(imu.period_s >= sc.physics_period_s, source, "imu.period_s",
@@ -712,12 +714,11 @@ def validate(sc: Scenario, source: str) -> None:
         from drake_gh.terrain.greenhouse import GreenhouseLayout
 
         # The path starts in the aisle nearest to the initial pose (closed_loop.make_path).
-        x0 = GreenhouseLayout.first_aisle_x_m
-        first = min(range(gh.n_aisles),
-                    key=lambda k: abs(x0 + k * gh.aisle_pitch_m - sc.initial_pose.x_m))
+        layout = GreenhouseLayout.from_config(gh)
+        first = layout.nearest_aisle(sc.initial_pose.x_m)
         _require(first + pa.n_aisles <= gh.n_aisles, source, "command.path.n_aisles",
                  f"{pa.n_aisles} aisles from aisle {first} (x = "
-                 f"{_fmt(x0 + first * gh.aisle_pitch_m)}, nearest to the initial pose) run past "
+                 f"{_fmt(layout.aisle_centres_x()[first])}, nearest to the initial pose) run past "
                  f"the last of the greenhouse's {gh.n_aisles}")
 
     pi = sc.control.pi

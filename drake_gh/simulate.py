@@ -14,6 +14,7 @@ import os
 import sys
 import tempfile
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -121,7 +122,7 @@ def resolve_offline_limits(scenario: Scenario, progress: bool = False) -> Scenar
     if not (scenario.command.mode == "mpc" and lim.enabled and lim.mode == "offline"
             and not lim.peaks):
         return scenario
-    from drake_gh.control.limits import peaks_from_log, read_log_csv
+    from drake_gh.control.limits import peaks_from_log
     from drake_gh.scenario import SectorPeak
 
     if lim.offline_log:
@@ -228,6 +229,21 @@ def write_log_csv(path: Path, log: dict) -> None:
             f.write(",".join(names) + "\n")
             np.savetxt(f, table, delimiter=",", fmt="%.9g")
     _atomic_write(Path(path), w)
+
+
+def read_log_csv(path) -> dict:
+    """A ``log.csv`` of ``write_log_csv`` as columns of floats; ValueError naming the file
+    when it holds no samples."""
+    with open(path) as fh:
+        names = fh.readline().strip().split(",")
+    if names == [""]:
+        raise ValueError(f"{path}: empty log")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)  # numpy's "no data" warning
+        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    if data.shape[0] == 0:
+        raise ValueError(f"{path}: no samples")
+    return {n: data[:, i] for i, n in enumerate(names)}
 
 
 def resolved_scenario_yaml(sc: Scenario) -> str:

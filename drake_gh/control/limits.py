@@ -33,13 +33,6 @@ def peaks_from_log(log: dict) -> dict:
     return {int(s): float(f[soil == s].max()) for s in sorted(set(soil.tolist()))}
 
 
-def read_log_csv(path) -> dict:
-    with open(path) as fh:
-        names = fh.readline().strip().split(",")
-    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-    return {n: data[:, i] for i, n in enumerate(names)}
-
-
 def offline_betas(peaks: dict, mu_by_soil: dict, m_pw: float, safety: float) -> dict:
     """soil -> beta, for the soils that have a peak (others run unscaled)."""
     out = {}

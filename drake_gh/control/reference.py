@@ -511,20 +511,23 @@ class ReferenceTrajectory:
             return self._vt2 + 2.0 * self.stop_decel_mps2 * (starts[i + 1] - s)
         return math.inf  # (no deceleration: the cap starts where the arc does)
 
-    def speed(self, s: float, t: float) -> float:
-        """Reference speed at arc length s and time t: the profile's, capped to stop at
-        the end (and to the turn speed on and before arcs)."""
-        v = self._v_of_t(t)
+    def capped(self, v: float, s: float) -> float:
+        """A profile speed v at arc length s, capped to stop at the end of the path (and to
+        the turn speed on and before arcs)."""
         rest = self.path.length_m - s
         if rest <= 0.0:
             return 0.0
-        if self.stop_decel_mps2 > 0.0:
-            cap = math.sqrt(2.0 * self.stop_decel_mps2 * rest)
-            if v > cap:
-                v = cap
-        if v * v > self.turn_cap_sq(s):
-            v = math.sqrt(self.turn_cap_sq(s))
+        two_a = 2.0 * self.stop_decel_mps2
+        if two_a > 0.0 and v * v > two_a * rest:
+            v = math.sqrt(two_a * rest)
+        cap_sq = self.turn_cap_sq(s)
+        if v * v > cap_sq:
+            v = math.sqrt(cap_sq)
         return v
+
+    def speed(self, s: float, t: float) -> float:
+        """Reference speed at arc length s and time t: the profile's, ``capped``."""
+        return self.capped(self._v_of_t(t), s)
 
     def horizon(self, s0: float, t: float, dt: float, n: int,
                 out: ReferenceHorizon | None = None) -> ReferenceHorizon:
@@ -539,8 +542,7 @@ class ReferenceTrajectory:
         length = self.path.length_m
         v_of_t = self._v_of_t
         two_a = 2.0 * self.stop_decel_mps2
-        turn = bool(self._arc_starts)
-        turn_cap_sq = self.turn_cap_sq
+        capped = self.capped
         hs, hx, hy, hth, hk, hv, hw, hseg = (h.s, h.x, h.y, h.theta, h.curvature, h.v,
                                              h.omega, h.segment)
         s = 0.0 if s0 < 0.0 else (length if s0 > length else s0)
@@ -557,6 +559,7 @@ class ReferenceTrajectory:
             rest = length - s_n
             if s_n <= seg.s0_m + seg.length_m and rest > 0.0 and not (
                     two_a > 0.0 and v * v > two_a * rest) and v * v <= self.turn_cap_sq(s_n):
+                # (before an arc the turn cap only falls with s: checked at s_n)
                 x0 = seg.x0_m - seg.s0_m * seg.cos0
                 y0 = seg.y0_m - seg.s0_m * seg.sin0
                 c = seg.cos0
@@ -575,16 +578,7 @@ class ReferenceTrajectory:
                     hseg[k] = i
                 return h
         for k in range(n + 1):
-            # Speed: the profile's, capped to come to rest at the end of the path.
-            rest = length - s
-            if rest <= 0.0:
-                v = 0.0
-            else:
-                v = v_of_t(t + k * dt)
-                if two_a > 0.0 and v * v > two_a * rest:
-                    v = math.sqrt(two_a * rest)
-                if turn and v * v > turn_cap_sq(s):
-                    v = math.sqrt(turn_cap_sq(s))
+            v = capped(v_of_t(t + k * dt), s)
             while i < last_seg and s >= starts[i + 1]:
                 i += 1
             seg = segs[i]

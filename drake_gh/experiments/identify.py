@@ -138,7 +138,7 @@ def slope_gain(base: Scenario, soil, payload_kg: float, cfg: IdentificationConfi
     k_s, c0 = np.polyfit(x, y, 1)
     resid = float(np.max(np.abs(y - (k_s * x + c0))))
     return {"soil": soil.id, "name": soil.name, "payload_kg": payload_kg, "K_s": float(k_s),
-            "max_fit_residual_radps": resid, "points": points}
+            "intercept_radps": float(c0), "max_fit_residual_radps": resid, "points": points}
 
 
 def identify(base: Scenario, cfg: IdentificationConfig | None = None, progress=None) -> dict:
@@ -178,27 +178,28 @@ def identify(base: Scenario, cfg: IdentificationConfig | None = None, progress=N
 
 
 def gain_schedule_yaml(result: dict, source: str) -> str:
-    """The identified K_ff as a gain-schedule file (format of scenarios/gains/paper.yaml)."""
-    payloads = result["config"]["payloads_kg"]
-    lines = ["# K_ff(s, p) identified on this plant (SPEC section 7): K_ff = -K_s / K_m,",
-             "# K_s = d w_ss / d tau_slope on constant grades at constant torque,",
-             "# K_m = d w_ss / d tau of a torque step on flat concrete.",
-             "name: identified", f"source: {json.dumps(source)}",
-             f"payload_breakpoints_kg: [{', '.join(f'{p:g}' for p in payloads)}]", "soils:"]
-    default = None
-    soils = []
+    """The identified K_ff as a gain-schedule file (the ``GainSchedule`` schema of
+    scenarios/gains/paper.yaml); the default soil's gain at the first payload is also
+    ``default_k_ff``."""
+    from pydrake.common.yaml import yaml_dump_typed
+
+    from drake_gh.control.feedforward import GainSchedule, SoilGains
+
+    payloads = sorted(result["config"]["payloads_kg"])
+    by_soil = {}
     for r in result["gains"]:
-        if r["soil"] not in soils:
-            soils.append(r["soil"])
-    for s in soils:
-        rows = sorted((r for r in result["gains"] if r["soil"] == s), key=lambda r: r["payload_kg"])
-        k = [r["K_ff"] for r in rows]
-        lines.append(f"  - {{soil: {s}, name: {rows[0]['name'] or s}, "
-                     f"k_ff: [{', '.join(f'{v:.4f}' for v in k)}]}}")
-        if s == result["default_soil"]:
-            default = k[0]
-    lines.append(f"default_k_ff: {default if default is not None else 0.0:.4f}")
-    return "\n".join(lines) + "\n"
+        by_soil.setdefault(r["soil"], {})[r["payload_kg"]] = r
+    soils = [SoilGains(soil=s, name=rows[payloads[0]]["name"],
+                       k_ff=[rows[p]["K_ff"] for p in payloads])
+             for s, rows in by_soil.items()]
+    default = by_soil.get(result["default_soil"])
+    schedule = GainSchedule(name="identified", source=source, payload_breakpoints_kg=payloads,
+                            soils=soils,
+                            default_k_ff=default[payloads[0]]["K_ff"] if default else 0.0)
+    return ("# K_ff(s, p) identified on this plant (SPEC section 7): K_ff = -K_s / K_m,\n"
+            "# K_s = d w_ss / d tau_slope on constant grades at constant torque,\n"
+            "# K_m = d w_ss / d tau of a torque step on flat concrete.\n"
+            + yaml_dump_typed(schedule))
 
 
 def table_markdown(result: dict) -> str:
@@ -233,8 +234,7 @@ def plot_identification(result: dict, path) -> None:
         y = np.array([p["w_ss_radps"] for p in r["points"]])
         (line,) = ax_k.plot(x, y, "o", ms=4)
         xx = np.linspace(x.min(), x.max(), 2)
-        c0 = np.mean(y) - r["K_s"] * np.mean(x)
-        ax_k.plot(xx, r["K_s"] * xx + c0, "-", color=line.get_color(), lw=1,
+        ax_k.plot(xx, r["K_s"] * xx + r["intercept_radps"], "-", color=line.get_color(), lw=1,
                   label=f"s={r['soil']} {r['name']}, {r['payload_kg']:g} kg: K_ff {r['K_ff']:.2f}")
     ax_k.set_xlabel("estimator's τ_slope at steady state [N m]")
     ax_k.set_ylabel("steady wheel speed [rad/s]")

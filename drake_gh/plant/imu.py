@@ -45,9 +45,6 @@ class Imu(LeafSystem):
 
     def _sample(self, context, discrete_state):
         pitch, roll = self._ground.Eval(context)[GroundIndex.PITCH:GroundIndex.ROLL + 1].tolist()
-        if self._noisy:
-            n_p, n_r = self._noise_at(int(round(context.get_time() / self._period)))
-        else:
-            n_p = n_r = 0.0
+        n_p, n_r = self._noise_at(int(round(context.get_time() / self._period)))
         discrete_state.get_mutable_value()[:] = (pitch + self._bias[0] + n_p,
                                                  roll + self._bias[1] + n_r)

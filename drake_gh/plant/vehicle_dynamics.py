@@ -30,12 +30,12 @@ class VehicleDynamics(LeafSystem):
 
     def __init__(self, friction: TerrainFriction, vehicle: VehicleParams, period_s: float):
         super().__init__()
-        self._friction = friction
         self._contact = friction.contact
         self._tyre = friction.tyre
         self._under_wheels = friction.probe.under_wheels
-        self._wheels = friction.wheel_data
-        assert [side for _, _, side in self._wheels] == [0, 1, 0, 1]  # LF, RF, LR, RR
+        assert [side for _, _, side in friction.wheel_data] == [0, 1, 0, 1]  # LF, RF, LR, RR
+        # Wheel positions (x1, y1, ..., x4, y4), unpacked once per step.
+        self._wheel_xy = tuple(v for x, y, _ in friction.wheel_data for v in (x, y))
         self._chassis = ChassisStep(vehicle, period_s)
         self._k = period_s / vehicle.wheel_spin_inertia_kgm2
         self._tau = self.DeclareVectorInputPort("tau", 2)
@@ -63,7 +63,7 @@ class VehicleDynamics(LeafSystem):
         vx = c * vxw + s * vyw
         vy = -s * vxw + c * vyw
         tyre = self._tyre
-        (x1, y1, _), (x2, y2, _), (x3, y3, _), (x4, y4, _) = self._wheels
+        x1, y1, x2, y2, x3, y3, x4, y4 = self._wheel_xy
         a1, b1, l1, _, _ = tyre(k1, x1, y1, w1, tl, vx, vy, om)
         a2, b2, l2, _, _ = tyre(k2, x2, y2, w2, tr, vx, vy, om)
         a3, b3, l3, _, _ = tyre(k3, x3, y3, w3, tl, vx, vy, om)

@@ -44,8 +44,3 @@ class WheelMotors(Diagram):
     def set_wheel_speeds(self, context, w) -> None:
         """Sets the initial wheel speeds in this system's context."""
         self.GetMutableSubsystemContext(self._spin, context).SetDiscreteState(np.asarray(w, float))
-
-
-def spin_update(w, tau, load, h_over_iyy: float) -> list:
-    """One step of the same update in plain floats (for ``VehicleDynamics``)."""
-    return [w[i] + h_over_iyy * (tau[side] - load[i]) for i, side in enumerate(WHEEL_SIDE)]

@@ -68,6 +68,22 @@ class GreenhouseLayout:
             if int(n) != n or n < 1:
                 raise ValueError(f"{name} must be a positive integer, got {n!r}")
 
+    @classmethod
+    def from_config(cls, config) -> "GreenhouseLayout":
+        """The benchmark layout with a scenario's ``terrain.greenhouse`` settings."""
+        return cls(n_aisles=config.n_aisles, aisle_pitch_m=config.aisle_pitch_m,
+                   plant_jitter_m=config.plant_jitter_m)
+
+    def aisle_centres_x(self) -> list[float]:
+        """Nominal aisle centre lines, ``first_aisle_x + pitch * k`` (2.1 + 4k)."""
+        return [float(self.first_aisle_x_m) + k * self.aisle_pitch_m
+                for k in range(int(self.n_aisles))]
+
+    def nearest_aisle(self, x: float) -> int:
+        """Index of the aisle whose centre line is nearest to x (the first on a tie)."""
+        xs = self.aisle_centres_x()
+        return min(range(len(xs)), key=lambda k: abs(xs[k] - x))
+
     @property
     def blocks(self) -> tuple[tuple[float, float, int], ...]:
         """((y0, y1, plants per line), ...) for the south and north blocks."""
@@ -134,8 +150,7 @@ class Greenhouse:
     # --------------------------------------------------------------- aisles
     def aisle_centres_x(self) -> list[float]:
         """Nominal aisle centre lines, ``first_aisle_x + pitch * k`` (2.1 + 4k)."""
-        lay = self.layout
-        return [float(lay.first_aisle_x_m) + k * lay.aisle_pitch_m for k in range(int(lay.n_aisles))]
+        return self.layout.aisle_centres_x()
 
     @property
     def aisle_free_width_m(self) -> float:

@@ -59,10 +59,7 @@ def build_ground(sc: Scenario) -> Ground:
     names[t.default_soil.id] = t.default_soil.name
     greenhouse = None
     if t.greenhouse.enabled:
-        layout = GreenhouseLayout(n_aisles=t.greenhouse.n_aisles,
-                                  aisle_pitch_m=t.greenhouse.aisle_pitch_m,
-                                  plant_jitter_m=t.greenhouse.plant_jitter_m)
-        greenhouse = Greenhouse(layout, seed=sc.seed)
+        greenhouse = Greenhouse(GreenhouseLayout.from_config(t.greenhouse), seed=sc.seed)
     return Ground(soil_map=soil_map, elevation=make_elevation(sc), soil_coefficients=coeffs,
                   soil_names=names, greenhouse=greenhouse,
                   rolling_resistance=t.rolling_resistance)

@@ -11,43 +11,24 @@ animation from the controls panel.
 
 from __future__ import annotations
 
-import csv
 import logging
 import math
 from pathlib import Path
 
 import numpy as np
+from matplotlib.colors import to_rgb
 
 from drake_gh.plant.vehicle import vehicle_params
 from drake_gh.scenario import load_scenario
+from drake_gh.simulate import read_log_csv
 from drake_gh.terrain.ground import build_ground
 from drake_gh.viz.plots import SOIL_COLOURS
 
-__all__ = ["ReplayError", "read_log_csv", "write_replay"]
+__all__ = ["ReplayError", "write_replay"]
 
 
 class ReplayError(ValueError):
     """A run folder that cannot be replayed (one line naming the file)."""
-
-
-def read_log_csv(path) -> dict:
-    """``log.csv`` as columns of floats."""
-    with open(path, newline="") as f:
-        reader = csv.reader(f)
-        try:
-            header = next(reader)
-        except StopIteration:
-            raise ReplayError(f"{path}: empty log") from None
-        rows = [[float(v) for v in row] for row in reader if row]
-    if not rows:
-        raise ReplayError(f"{path}: no samples")
-    data = np.array(rows)
-    return {name: data[:, i] for i, name in enumerate(header)}
-
-
-def _rgb(hex_colour: str) -> tuple[float, float, float]:
-    h = hex_colour.lstrip("#")
-    return tuple(int(h[i:i + 2], 16) / 255.0 for i in (0, 2, 4))
 
 
 def _terrain_mesh(ground, x0, x1, y0, y1, step_m):
@@ -56,9 +37,9 @@ def _terrain_mesh(ground, x0, x1, y0, y1, step_m):
     gx, gy = np.meshgrid(xs, ys, indexing="ij")
     z = ground.elevation.heights(gx, gy)
     verts = np.vstack([gx.ravel(), gy.ravel(), z.ravel()])
-    soil = np.array([ground.soil_map.soil_at(float(x), float(y))
-                     for x, y in zip(gx.ravel(), gy.ravel())])
-    colours = np.array([_rgb(SOIL_COLOURS.get(int(s), "#dddddd")) for s in soil]).T
+    soil = ground.soil_map.soil_grid(gx, gy).ravel()
+    palette = {int(k): to_rgb(SOIL_COLOURS.get(int(k), "#dddddd")) for k in np.unique(soil)}
+    colours = np.array([palette[int(k)] for k in soil]).T
     nx, ny = len(xs), len(ys)
     idx = np.arange(nx * ny).reshape(nx, ny)
     a, b = idx[:-1, :-1].ravel(), idx[1:, :-1].ravel()
@@ -83,7 +64,10 @@ def write_replay(run_dir, out_path=None, fps: float = 20.0, terrain_step_m: floa
     if not fps > 0:
         raise ReplayError(f"--fps: must be > 0, got {fps}")
     sc = load_scenario(scenario_file)
-    log = read_log_csv(log_file)
+    try:
+        log = read_log_csv(log_file)
+    except ValueError as err:
+        raise ReplayError(str(err)) from None
     for col in ("t", "x", "y", "theta", "pitch", "roll"):
         if col not in log:
             raise ReplayError(f"{log_file}: no column {col!r}")
@@ -105,19 +89,21 @@ def write_replay(run_dir, out_path=None, fps: float = 20.0, terrain_step_m: floa
     y0, y1 = float(y.min()) - margin, float(y.max()) + margin
     verts, faces, colours = _terrain_mesh(ground, x0, x1, y0, y1, terrain_step_m)
     meshcat.SetTriangleColorMesh("/terrain", verts, faces, colours)
-    height = ground.elevation.height
+    heights = ground.elevation.heights
 
     if ground.greenhouse is not None:
         plant = Cylinder(0.12, 0.6)
         green = Rgba(0.23, 0.49, 0.17, 1.0)
-        for i, (px, py) in enumerate(ground.greenhouse.plants):
-            if x0 <= px <= x1 and y0 <= py <= y1:
-                meshcat.SetObject(f"/plants/{i}", plant, green)
-                meshcat.SetTransform(f"/plants/{i}", RigidTransform(
-                    [float(px), float(py), height(float(px), float(py)) + 0.3]))
+        pl = ground.greenhouse.plants
+        shown = np.flatnonzero((pl[:, 0] >= x0) & (pl[:, 0] <= x1)
+                               & (pl[:, 1] >= y0) & (pl[:, 1] <= y1))
+        pz = heights(pl[shown, 0], pl[shown, 1]) + 0.3
+        for i, z in zip(shown, pz):
+            meshcat.SetObject(f"/plants/{i}", plant, green)
+            meshcat.SetTransform(f"/plants/{i}", RigidTransform([pl[i, 0], pl[i, 1], z]))
 
     def lifted(xs, ys, dz=0.03):
-        return np.vstack([xs, ys, [height(float(a), float(b)) + dz for a, b in zip(xs, ys)]])
+        return np.vstack([xs, ys, heights(xs, ys) + dz])
 
     if sc.command.mode == "mpc":
         path = make_path(sc, ground)
@@ -140,12 +126,11 @@ def write_replay(run_dir, out_path=None, fps: float = 20.0, terrain_step_m: floa
     t = log["t"]
     animation = MeshcatAnimation(frames_per_second=fps)
     n_frames = int(math.floor((t[-1] - t[0]) * fps)) + 1
-    for k in range(n_frames):
-        i = min(int(np.searchsorted(t, t[0] + k / fps)), len(t) - 1)
-        xi, yi = float(x[i]), float(y[i])
-        pose = RigidTransform(RollPitchYaw(float(log["roll"][i]), -float(log["pitch"][i]),
-                                           float(log["theta"][i])),
-                              [xi, yi, height(xi, yi) + r_w])
+    rows = np.minimum(np.searchsorted(t, t[0] + np.arange(n_frames) / fps), len(t) - 1)
+    z = heights(x[rows], y[rows]) + r_w
+    for k, i in enumerate(rows):
+        pose = RigidTransform(RollPitchYaw(log["roll"][i], -log["pitch"][i], log["theta"][i]),
+                              [x[i], y[i], z[k]])
         animation.SetTransform(k, "/robot", pose)
     meshcat.SetAnimation(animation)
     # The view: the grid and axes off, the camera south-west of the scene, above it.

@@ -24,6 +24,8 @@ from pathlib import Path
 
 from pydrake.common.yaml import yaml_dump, yaml_dump_typed, yaml_load_typed
 
+from drake_gh.schema import ConfigError, apply_override, check_raw, fmt, in_range, load_yaml_file
+
 
 class ScenarioError(ValueError):
     """A scenario that cannot be run: one line naming the file and the key."""
@@ -405,151 +407,6 @@ SPEED_SOURCES = ("measured", "reference")
 
 
 # --------------------------------------------------------------------------
-# Raw-YAML checks against the schema (unknown keys, wrong types), with paths
-# --------------------------------------------------------------------------
-
-
-def _type_name(tp) -> str:
-    if dataclasses.is_dataclass(tp):
-        return "mapping"
-    origin = typing.get_origin(tp)
-    if origin is list:
-        return "list"
-    return getattr(tp, "__name__", str(tp))
-
-
-def _check_raw(value, tp, key: str, source: str) -> None:
-    """Checks one raw YAML value against the schema type ``tp``."""
-    if dataclasses.is_dataclass(tp):
-        if not isinstance(value, dict):
-            raise ScenarioError(source, key or "(top level)",
-                                f"expected a mapping, got {_show(value)}")
-        hints = typing.get_type_hints(tp)
-        names = [f.name for f in dataclasses.fields(tp)]
-        for k, v in value.items():
-            sub = f"{key}.{k}" if key else str(k)
-            if k not in names:
-                raise ScenarioError(source, sub, "unknown key (expected one of: "
-                                    + ", ".join(names) + ")")
-            _check_raw(v, hints[k], sub, source)
-        return
-    origin = typing.get_origin(tp)
-    if origin is list:
-        if not isinstance(value, list):
-            raise ScenarioError(source, key, f"expected a list, got {_show(value)}")
-        (item_tp,) = typing.get_args(tp)
-        for i, item in enumerate(value):
-            _check_raw(item, item_tp, f"{key}[{i}]", source)
-        return
-    if tp is bool:
-        ok = isinstance(value, bool)
-    elif tp is int:
-        ok = isinstance(value, int) and not isinstance(value, bool)
-    elif tp is float:
-        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
-        if ok and not math.isfinite(float(value)):
-            raise ScenarioError(source, key, f"must be finite, got {value}")
-    elif tp is str:
-        ok = isinstance(value, str)
-    else:  # pragma: no cover - schema uses only the types above
-        ok = True
-    if not ok:
-        raise ScenarioError(source, key, f"expected {_type_name(tp)}, got {_show(value)}")
-
-
-def _show(value) -> str:
-    if isinstance(value, str):
-        return repr(value)
-    if isinstance(value, dict):
-        return "a mapping"
-    if isinstance(value, list):
-        return "a list"
-    return str(value)
-
-
-# --------------------------------------------------------------------------
-# Overrides: --set dotted.key=value
-# --------------------------------------------------------------------------
-
-_INDEX = re.compile(r"^(\w+)\[(\d+)\]$")
-
-
-def _split_key(dotted: str) -> list:
-    parts = []
-    for p in dotted.split("."):
-        m = _INDEX.match(p)
-        if m:
-            parts += [m.group(1), int(m.group(2))]
-        elif p.isdigit():
-            parts.append(int(p))
-        else:
-            parts.append(p)
-    return parts
-
-
-def _parse_scalar(text: str):
-    import yaml  # PyYAML ships with drake's dependencies
-
-    try:
-        return yaml.safe_load(text) if text.strip() else ""
-    except yaml.YAMLError:
-        return text
-
-
-def apply_override(raw: dict, assignment: str, source: str) -> None:
-    """Applies ``dotted.key=value`` (list items as ``a.b[1].c``) to raw YAML."""
-    if "=" not in assignment:
-        raise ScenarioError(source, assignment, "--set expects dotted.key=value")
-    key, text = assignment.split("=", 1)
-    key = key.strip()
-    parts = _split_key(key)
-    if not parts or parts[0] == "":
-        raise ScenarioError(source, key, "--set expects dotted.key=value")
-    schema = Scenario
-    node = raw
-    for i, p in enumerate(parts):
-        last = i == len(parts) - 1
-        if isinstance(p, int):
-            if not isinstance(node, list) or p >= len(node):
-                raise ScenarioError(source, key, f"--set: no list item [{p}] here")
-            if last:
-                node[p] = _parse_scalar(text)
-            else:
-                node = node[p]
-                schema = typing.get_args(schema)[0] if typing.get_origin(schema) is list else schema
-            continue
-        if not dataclasses.is_dataclass(schema):
-            raise ScenarioError(source, key, f"--set: '{p}' is not inside a mapping")
-        hints = typing.get_type_hints(schema)
-        if p not in hints or p == "source_dir":
-            names = [f.name for f in dataclasses.fields(schema)]
-            raise ScenarioError(source, key, "unknown key (expected one of: "
-                                + ", ".join(names) + ")")
-        sub_schema = hints[p]
-        if last:
-            node[p] = _parse_scalar(text)
-            return
-        if p not in node:
-            # Materialise the default so that list items can be addressed.
-            default = getattr(_default_of(schema), p)
-            node[p] = _to_raw(default)
-        node = node[p]
-        schema = sub_schema
-
-
-def _default_of(schema):
-    return schema()
-
-
-def _to_raw(obj):
-    if dataclasses.is_dataclass(obj):
-        return {f.name: _to_raw(getattr(obj, f.name)) for f in dataclasses.fields(obj)}
-    if isinstance(obj, list):
-        return [_to_raw(x) for x in obj]
-    return obj
-
-
-# --------------------------------------------------------------------------
 # Range checks on the typed scenario
 # --------------------------------------------------------------------------
 
@@ -560,17 +417,13 @@ def _require(cond: bool, source: str, key: str, message: str) -> None:
 
 
 def _in_range(value, lo, hi, source, key, lo_open=False, hi_open=False):
-    ok_lo = value > lo if lo_open else value >= lo
-    ok_hi = value < hi if hi_open else value <= hi
-    lb = "(" if lo_open else "["
-    rb = ")" if hi_open else "]"
-    _require(ok_lo and ok_hi, source, key, f"must be in {lb}{_fmt(lo)}, {_fmt(hi)}{rb}, got {_fmt(value)}")
+    try:
+        in_range(value, lo, hi, key, lo_open, hi_open)
+    except ConfigError as err:
+        raise ScenarioError(source, err.key, err.message) from None
 
 
-def _fmt(x) -> str:
-    if isinstance(x, float) and x.is_integer() and abs(x) < 1e15:
-        return str(int(x))
-    return str(x)
+_fmt = fmt
 
 
 def validate(sc: Scenario, source: str) -> None:
@@ -777,28 +630,24 @@ def load_scenario(path, overrides: typing.Sequence[str] = ()) -> Scenario:
     Raises ScenarioError (one line: file, key path, problem) for anything
     that would make the run meaningless.
     """
-    from pydrake.common.yaml import yaml_load_file
-
     source = str(path)
     p = Path(path)
-    if not p.is_file():
-        raise ScenarioError(source, "", "no such scenario file")
     try:
-        raw = yaml_load_file(str(p))
-    except Exception as err:  # YAML syntax errors come from PyYAML
-        first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
-        raise ScenarioError(source, "", f"not valid YAML: {first}") from None
-    if raw is None:
-        raw = {}
+        raw = load_yaml_file(p)
+    except ConfigError as err:
+        raise ScenarioError(source, err.key, err.message) from None
     return scenario_from_raw(raw, source, str(p.resolve().parent), overrides)
 
 
 def scenario_from_raw(raw: dict, source: str, source_dir: str = ".",
                       overrides: typing.Sequence[str] = ()) -> Scenario:
-    _check_raw(raw, Scenario, "", source)
-    for assignment in overrides:
-        apply_override(raw, assignment, source)
-    _check_raw(raw, Scenario, "", source)
+    try:
+        check_raw(raw, Scenario)
+        for assignment in overrides:
+            apply_override(raw, assignment, Scenario)
+        check_raw(raw, Scenario)
+    except ConfigError as err:
+        raise ScenarioError(source, err.key, err.message) from None
     try:
         sc = yaml_load_typed(schema=Scenario, data=yaml_dump(raw) if raw else "{}")
     except Exception as err:  # should not happen after _check_raw

@@ -1,20 +1,13 @@
-"""run_scenario(scenario) -> RunResult: simulate, collect the log, compute metrics.
-
-Also the atomic writers for a run's outputs (``log.csv``, ``metrics.json``,
-``scenario.yaml``, ``plot.png``): each file is written to a temporary name in
-the output folder and renamed, so an interrupted run never leaves a
-half-written file behind and an earlier run's files stay intact until
-replaced.
+"""run_scenario(scenario) -> RunResult: simulate, collect the log, compute metrics;
+write_outputs(result, folder): ``log.csv``, ``metrics.json``, ``scenario.yaml``,
+``plot.png``, each written atomically (``drake_gh.files``).
 """
 
 import dataclasses
 import json
 import math
-import os
 import sys
-import tempfile
 import time
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -22,6 +15,7 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 
 from drake_gh.closed_loop import ClosedLoop, build_closed_loop
+from drake_gh.files import atomic_write, read_log_csv, write_log_csv, write_text
 from drake_gh.metrics import compute_metrics
 from drake_gh.plant.layout import ContactIndex, GroundIndex, StateIndex
 from drake_gh.plant.vehicle import WHEEL_NAMES
@@ -190,62 +184,6 @@ def run_scenario(scenario: Scenario, progress: bool = False, loop: ClosedLoop | 
     return RunResult(scenario, log, metrics, wall, loop)
 
 
-# --------------------------------------------------------------------------
-# Atomic writers
-# --------------------------------------------------------------------------
-
-
-_UMASK = os.umask(0)
-os.umask(_UMASK)
-
-
-def _atomic_write(path: Path, write) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    try:
-        write(tmp)
-        os.chmod(tmp, 0o666 & ~_UMASK)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
-def write_text(path: Path, text: str) -> None:
-    def w(tmp):
-        with open(tmp, "w") as f:
-            f.write(text)
-    _atomic_write(Path(path), w)
-
-
-def write_log_csv(path: Path, log: dict) -> None:
-    names = list(log)
-    table = np.column_stack([log[k] for k in names])
-
-    def w(tmp):
-        with open(tmp, "w") as f:
-            f.write(",".join(names) + "\n")
-            np.savetxt(f, table, delimiter=",", fmt="%.9g")
-    _atomic_write(Path(path), w)
-
-
-def read_log_csv(path) -> dict:
-    """A ``log.csv`` of ``write_log_csv`` as columns of floats; ValueError naming the file
-    when it holds no samples."""
-    with open(path) as fh:
-        names = fh.readline().strip().split(",")
-    if names == [""]:
-        raise ValueError(f"{path}: empty log")
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", UserWarning)  # numpy's "no data" warning
-        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-    if data.shape[0] == 0:
-        raise ValueError(f"{path}: no samples")
-    return {n: data[:, i] for i, n in enumerate(names)}
-
-
 def resolved_scenario_yaml(sc: Scenario) -> str:
     """The scenario as run, with the file paths it names made absolute."""
     def absolute(path: str) -> str:
@@ -271,6 +209,6 @@ def write_outputs(result: RunResult, out_dir, plot: bool = True) -> list:
     if plot:
         from drake_gh.viz.plots import plot_run
 
-        _atomic_write(out / "plot.png", lambda tmp: plot_run(result, tmp))
+        atomic_write(out / "plot.png", lambda tmp: plot_run(result, tmp))
         files.append("plot.png")
     return [out / f for f in files]

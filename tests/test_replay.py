@@ -5,7 +5,7 @@ import re
 from pathlib import Path
 
 from drake_gh.cli import main
-from drake_gh.simulate import read_log_csv
+from drake_gh.files import read_log_csv
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 

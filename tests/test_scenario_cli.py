@@ -201,7 +201,7 @@ def test_resolved_scenario_of_a_cascade_run_reproduces_it(tmp_path):
     assert str((SCENARIOS / "gains" / "paper.yaml").resolve()) in text
     assert main(["run", str(tmp_path / "a" / "scenario.yaml"), "--out", str(tmp_path / "b"),
                  "--quiet", "--no-plot"]) == 0
-    from drake_gh.simulate import read_log_csv
+    from drake_gh.files import read_log_csv
 
     a, b = (read_log_csv(tmp_path / d / "log.csv") for d in ("a", "b"))
     assert a.keys() == b.keys()

@@ -39,7 +39,8 @@ from drake_gh.scenario import (
     TorqueBreakpoint,
     validate,
 )
-from drake_gh.simulate import run_scenario, write_text
+from drake_gh.files import atomic_write, write_text
+from drake_gh.simulate import run_scenario
 
 __all__ = ["IdentificationConfig", "identify", "case_scenario", "gain_schedule_yaml"]
 
@@ -248,7 +249,6 @@ def plot_identification(result: dict, path) -> None:
 def write_identification(result: dict, out_dir, source: str) -> list:
     """identification.json, table.md, gains.yaml and identification.png in out_dir
     (each written to a temporary name and renamed)."""
-    from drake_gh.simulate import _atomic_write
 
     out = Path(out_dir)
     files = [out / "identification.json", out / "table.md", out / "gains.yaml",
@@ -256,5 +256,5 @@ def write_identification(result: dict, out_dir, source: str) -> list:
     write_text(files[0], json.dumps(result, indent=1) + "\n")
     write_text(files[1], table_markdown(result))
     write_text(files[2], gain_schedule_yaml(result, source))
-    _atomic_write(files[3], lambda tmp: plot_identification(result, tmp))
+    atomic_write(files[3], lambda tmp: plot_identification(result, tmp))
     return files

@@ -9,7 +9,8 @@ import json
 from pathlib import Path
 
 from drake_gh.scenario import load_scenario
-from drake_gh.simulate import run_scenario, write_outputs, write_text
+from drake_gh.files import write_text
+from drake_gh.simulate import run_scenario, write_outputs
 
 # Seed Table 4 (MVSim): SAE NoFF, SCI NoFF, SAE FF, SCI FF.
 PAPER = {("test1", 0): (0.53, 58.30, 0.41, 59.48), ("test1", 70): (0.88, 75.46, 0.76, 75.85),

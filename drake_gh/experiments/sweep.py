@@ -145,7 +145,7 @@ def run_sweep(scenario_path, varies, out_dir, overrides=(), jobs: int = 1,
         rows.append({"case": case.name, "values": dict(case.values), "error": error,
                      "metrics": metrics, "files": files})
     out = Path(out_dir)
-    from drake_gh.simulate import write_text
+    from drake_gh.files import write_text
 
     keys = [k for k, _ in cases[0].values]
     buf = io.StringIO()

@@ -24,7 +24,7 @@ def diagram_dot(scenario: Scenario, max_depth: int = 2) -> str:
 
 def export_diagram(scenario: Scenario, out_path, max_depth: int = 2) -> list:
     """Writes ``out_path`` (.dot, .svg or .png); returns the files written."""
-    from drake_gh.simulate import write_text, _atomic_write
+    from drake_gh.files import atomic_write, write_text
 
     out = Path(out_path)
     fmt = out.suffix.lstrip(".").lower()
@@ -43,5 +43,5 @@ def export_diagram(scenario: Scenario, out_path, max_depth: int = 2) -> list:
     def render(tmp):
         subprocess.run([exe, f"-T{fmt}", str(dot_path), "-o", tmp], check=True,
                        capture_output=True)
-    _atomic_write(out, render)
+    atomic_write(out, render)
     return [dot_path, out]

@@ -20,7 +20,7 @@ from matplotlib.colors import to_rgb
 
 from drake_gh.plant.vehicle import vehicle_params
 from drake_gh.scenario import load_scenario
-from drake_gh.simulate import read_log_csv
+from drake_gh.files import read_log_csv
 from drake_gh.terrain.ground import build_ground
 from drake_gh.viz.plots import SOIL_COLOURS
 
@@ -54,7 +54,7 @@ def write_replay(run_dir, out_path=None, fps: float = 20.0, terrain_step_m: floa
     from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 
     from drake_gh.closed_loop import make_path
-    from drake_gh.simulate import write_text
+    from drake_gh.files import write_text
 
     run = Path(run_dir)
     scenario_file, log_file = run / "scenario.yaml", run / "log.csv"

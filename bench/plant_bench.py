@@ -48,7 +48,7 @@ def time_once(make, sc) -> float:
     p = sc.initial_pose
     import math
 
-    plant.set_initial_conditions(diagram.GetMutableSubsystemContext(plant, ctx),
+    plant.set_initial_conditions(plant.GetMyMutableContextFromRoot(ctx),
                                  p.x_m, p.y_m, math.radians(p.heading_deg))
     sim.Initialize()
     t0 = time.perf_counter()

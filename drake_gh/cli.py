@@ -160,7 +160,7 @@ def build_parser() -> argparse.ArgumentParser:
     dia = sub.add_parser("diagram", help="export the wired Drake diagram (.dot, .svg, .png)")
     _add_scenario_args(dia)
     dia.add_argument("--out", required=True, help="picture file: .svg, .png or .dot")
-    dia.add_argument("--depth", type=int, default=2, help="sub-diagram depth to expand")
+    dia.add_argument("--depth", type=int, default=3, help="sub-diagram depth to expand (1: station and controllers, 2: the plant inside the station, 3: its systems)")
     dia.set_defaults(func=_cmd_diagram)
     rep = sub.add_parser("reproduce", help="seed Table 4: Tests 1 and 2, payload 0/70, FF off/on")
     rep.add_argument("--scenarios", default="scenarios", help="folder of the shipped scenarios")

@@ -8,8 +8,8 @@ import math
 
 import numpy as np
 
-from drake_gh.plant.vehicle import G, WHEEL_NAMES, VehicleParams
-from drake_gh.scenario import Scenario
+from drake_gh.constants import WHEEL_NAMES
+from drake_gh.plant.vehicle import VehicleParams
 
 
 def sector_crossings(t: np.ndarray, soil: np.ndarray) -> list:
@@ -73,7 +73,8 @@ def mpc_metrics(log: dict) -> dict:
     }
 
 
-def compute_metrics(log: dict, scenario: Scenario, vehicle: VehicleParams) -> dict:
+def compute_metrics(log: dict, scenario, vehicle: VehicleParams, soils: dict) -> dict:
+    """Every metric of a run; ``soils``: soil id -> soil model (the ground's)."""
     t = log["t"]
     dt = scenario.log_period_s
     x, y = log["x"], log["y"]
@@ -91,7 +92,7 @@ def compute_metrics(log: dict, scenario: Scenario, vehicle: VehicleParams) -> di
             "time_s": round(float(np.count_nonzero(m) * dt), 4),
             "peak_F_lon_over_F_max": round(float(usage[m].max()), 4),
             "peak_abs_F_lon_N": round(float(np.abs(f_lon[:, m]).max()), 3),
-            "F_rmax_N": round(scenario.soil(s).mu * vehicle.mass_per_wheel_kg * G, 3),
+            "F_rmax_N": round(soils[s].f_max(vehicle.mass_per_wheel_kg), 3),
             "time_in_slip_s": round(float(np.count_nonzero(any_slip & m) * dt), 4),
         }
     theta = log["theta"]

@@ -16,7 +16,8 @@ from pydrake.systems.primitives import ConstantVectorSource, LinearSystem, LogVe
 
 from drake_gh.control.feedforward import GainScheduledFeedforward, load_gain_schedule
 from drake_gh.control.limits import AdaptiveLimits, offline_betas, peaks_from_log
-from drake_gh.control.pi import PiGains, SpeedPi
+from drake_gh.terrain.soil import MvsimSoil, SoilConfig
+from drake_gh.control.pi import PiConfig, SpeedPi
 from drake_gh.plant.vehicle import G
 
 from pathlib import Path
@@ -26,7 +27,7 @@ H = 0.001
 J, B_VISC = 2.22, 0.75
 
 
-def design_loop(gains: PiGains, w_ref, log=False):
+def design_loop(gains: PiConfig, w_ref, log=False):
     """SpeedPi on four design-model wheels (two per side), reference constant."""
     b = DiagramBuilder()
     pi = b.AddSystem(SpeedPi(gains, H, 0.16))
@@ -70,7 +71,7 @@ def discrete_jacobian(diagram, eps=1e-6):
 
 def test_pi_closed_loop_poles_from_the_wired_diagram():
     # linearised at rest (u = 0, far from the torque limits)
-    diagram, _, _ = design_loop(PiGains(ref_filter_tau_s=0.0), [0.0, 0.0])
+    diagram, _, _ = design_loop(PiConfig(ref_filter_tau_s=0.0), [0.0, 0.0])
     A = discrete_jacobian(diagram)
     s = np.log(np.linalg.eigvals(A).astype(complex)).real / H
     # the controlled mode of each side: J s^2 + (b + K_P) s + K_I = 0
@@ -90,7 +91,7 @@ def simulate(diagram, t_end, logs):
 
 
 def test_reference_filter_time_constant():
-    diagram, _, logs = design_loop(PiGains(), [1.0, 2.0], log=True)
+    diagram, _, logs = design_loop(PiConfig(), [1.0, 2.0], log=True)
     out, _ = simulate(diagram, 4.0, logs)
     t, rf = out["rf"].sample_times(), out["rf"].data()
     i = int(np.argmax(rf[0] >= 1 - math.exp(-1)))
@@ -101,7 +102,7 @@ def test_reference_filter_time_constant():
 def recovery_time(anti_windup: bool) -> float:
     """Saturated for 10 s (reference out of reach), then a reachable reference:
     time until the speed is back within 2 % of it."""
-    gains = PiGains(ref_filter_tau_s=0.0, anti_windup=anti_windup)
+    gains = PiConfig(ref_filter_tau_s=0.0, anti_windup=anti_windup)
     diagram, ref, logs = design_loop(gains, [60.0, 60.0], log=True)
     sim = Simulator(diagram)
     ctx = sim.get_mutable_context()
@@ -167,19 +168,20 @@ def test_beta_on_a_made_up_log():
     peaks = peaks_from_log(log)
     assert peaks == {1: 50.0, 2: 120.0, 3: 60.0}
     mu = {1: 0.2, 2: 0.8, 3: 0.5}
+    soils = {k: MvsimSoil(SoilConfig(id=k, mu=v)) for k, v in mu.items()}
     m_pw = 82.0 / 4
-    betas = offline_betas(peaks, mu, m_pw, 0.9)
+    betas = offline_betas(peaks, soils, m_pw, 0.9)
     assert betas[1] == pytest.approx(0.9 * 0.2 * m_pw * G / 50.0)      # 0.724
     assert betas[2] == 1.0                                             # 0.9*160.9/120 > 1: capped
     assert betas[3] == 1.0                                             # 0.9*100.6/60 > 1
-    lim = AdaptiveLimits("offline", mu, m_pw, 2.0, 0.01, 0.9, peaks)
+    lim = AdaptiveLimits("offline", soils, m_pw, 2.0, 0.01, 0.9, peaks)
     ctx = lim.CreateDefaultContext()
     lim.GetInputPort("soil").FixValue(ctx, [1.0])
     lim.GetInputPort("tilt").FixValue(ctx, [0.0, 0.0])
     vals = lim.AllocateDiscreteVariables()
     lim.CalcForcedDiscreteVariableUpdate(ctx, vals)
     np.testing.assert_allclose(vals.get_vector(0).CopyToVector(), betas[1])
-    online = AdaptiveLimits("online", mu, m_pw, 2.0, 0.01, 0.9)
+    online = AdaptiveLimits("online", soils, m_pw, 2.0, 0.01, 0.9)
     assert online.beta(1, math.atan(0.05)) == pytest.approx(
         0.9 * 0.2 * G / (2.0 + G * math.sin(math.atan(0.05))))
     assert online.beta(2, 0.0) == 1.0

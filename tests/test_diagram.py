@@ -21,6 +21,12 @@ def test_dot_source_names_the_systems(wiring, systems):
     dot = diagram_dot(sc)
     for name in systems:
         assert f"name={name}" in dot
+    # The logger's inputs carry the names of the signals it records.
+    mux = dot[dot.index("name=log_mux"):]
+    mux = mux[:mux.index("</TABLE>")]
+    for port in ("state", "w", "tau", "tilt", "ground", "contact", "tau_slope"):
+        assert f">{port}</TD>" in mux
+    assert ">u0</TD>" not in mux
 
 
 @pytest.mark.skipif(shutil.which("dot") is None, reason="Graphviz 'dot' is not installed")

@@ -10,7 +10,6 @@ import pytest
 
 from drake_gh.cli import main
 from drake_gh.scenario import ScenarioError, dump_scenario, load_scenario, scenario_from_raw
-from drake_gh.simulate import LOG_COLUMNS
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"
@@ -148,7 +147,15 @@ def test_cli_run_writes_documented_outputs_deterministically(tmp_path, capsys):
     assert sorted(f.name for f in a.iterdir()) == ["log.csv", "metrics.json", "plot.png",
                                                    "scenario.yaml"]
     header = (a / "log.csv").read_text().splitlines()[0].split(",")
-    assert header == list(LOG_COLUMNS)
+    # The open-loop columns of the README's "Outputs", in order.
+    wheels = ("lf", "rf", "lr", "rr")
+    documented = (["t", "x", "y", "theta", "vx", "vy", "omega_z"] + [f"w_{n}" for n in wheels]
+                  + ["tau_l", "tau_r", "pitch", "roll", "pitch_imu", "roll_imu", "grade_pct",
+                     "soil"]
+                  + [f"F_lon_{n}" for n in wheels] + [f"F_lat_{n}" for n in wheels]
+                  + ["F_max"] + [f"F_max_{n}" for n in wheels] + [f"slip_{n}" for n in wheels]
+                  + ["tau_slope_l", "tau_slope_r"])
+    assert header == documented
     required = ("t, x, y, theta, vx, vy, omega_z, w_lf, w_rf, w_lr, w_rr, tau_l, tau_r, pitch, "
                 "roll, grade_pct, soil, F_lon_lf, F_lon_rf, F_lon_lr, F_lon_rr, F_max, slip_lf, "
                 "slip_rf, slip_lr, slip_rr, tau_slope_l, tau_slope_r").split(", ")
@@ -168,20 +175,20 @@ def test_non_finite_state_is_reported_not_propagated(tmp_path, monkeypatch, caps
     from drake_gh.plant import terrain_friction
     from drake_gh.simulate import SimulationError, run_scenario
 
-    real = terrain_friction.make_tyre
+    real = terrain_friction.make_tyres
 
-    def broken_make_tyre(*args, **kwargs):
-        tyre = real(*args, **kwargs)
-
-        def broken(soil, xi, yi, wi, tau, vx, vy, om):
-            f_lat, f_lon, load, f_max, slip = tyre(soil, xi, yi, wi, tau, vx, vy, om)
+    def breaking(tyre):
+        def broken(xi, yi, wi, tau, vx, vy, om):
+            f_lat, f_lon, load, f_max, slip = tyre(xi, yi, wi, tau, vx, vy, om)
             if wi > 1.0:             # once the wheels turn at 1 rad/s
                 f_lon = float("nan")
             return f_lat, f_lon, load, f_max, slip
-
         return broken
 
-    monkeypatch.setattr(terrain_friction, "make_tyre", broken_make_tyre)
+    def broken_make_tyres(*args, **kwargs):
+        return {soil: breaking(tyre) for soil, tyre in real(*args, **kwargs).items()}
+
+    monkeypatch.setattr(terrain_friction, "make_tyres", broken_make_tyres)
     sc = load_scenario(SCENARIOS / "open_loop_aisle.yaml", ["duration_s=4"])
     with pytest.raises(SimulationError, match="non-finite plant state at t = "):
         run_scenario(sc)

@@ -58,7 +58,7 @@ def make_estimator(payload=0.0, **cfg):
     sc_g = scenario_from_raw({"robot": {"payload_kg": payload}}, "t.yaml")  # paper soils
     ground = build_ground(sc_g)
     return SlopeTorqueEstimator(EstimatorConfig(**cfg), vehicle_params(sc_g.robot),
-                                ground.soil_coefficients)
+                                ground.soils)
 
 
 def run_estimator(est, pitch, soil, w, speed, w_ref=None):

@@ -16,6 +16,29 @@ import numpy as np
 from pydrake.common.yaml import yaml_load_typed
 from pydrake.systems.framework import LeafSystem
 
+from drake_gh.resources import read_once
+from drake_gh.schema import non_negative
+
+
+@dataclasses.dataclass
+class FeedforwardConfig:
+    """u_ff = K_ff(s, p) tau_slope added to the PI output."""
+
+    enabled: bool = False
+    # Gain-schedule file (relative to the scenario file).
+    gains_file: str = "gains/paper.yaml"
+    # >= 0: this K_ff on every soil instead of the file (1 = the ideal static
+    # feedforward of a torque disturbance at the plant input).
+    uniform_k_ff: float = -1.0
+    filter_tau_s: float = 0.0
+
+    @property
+    def uses_gains_file(self) -> bool:
+        return self.enabled and self.uniform_k_ff < 0
+
+    def check(self, path: str = "control.feedforward") -> None:
+        non_negative(self, ("filter_tau_s",), path)
+
 
 @dataclasses.dataclass
 class SoilGains:
@@ -47,6 +70,7 @@ class GainScheduleError(ValueError):
     pass
 
 
+@read_once
 def load_gain_schedule(path) -> GainSchedule:
     """Reads and checks a gain-schedule file; errors name the file and key."""
     p = Path(path)
@@ -110,3 +134,13 @@ class GainScheduledFeedforward(LeafSystem):
         target = self._target(context)
         a = self._a
         discrete_state.set_value([a * u[0] + (1 - a) * target[0], a * u[1] + (1 - a) * target[1]])
+
+
+def feedforward_gains(config: FeedforwardConfig, soil_ids, payload_kg: float,
+                      gains_path=None) -> tuple[dict, float]:
+    """(soil -> K_ff, K_ff elsewhere) a run uses: ``uniform_k_ff`` on every soil,
+    or the gain schedule of ``gains_path`` at the payload."""
+    if config.uniform_k_ff >= 0:
+        return {s: config.uniform_k_ff for s in soil_ids}, config.uniform_k_ff
+    gs = load_gain_schedule(gains_path)
+    return gs.table(payload_kg), gs.default_k_ff

@@ -160,7 +160,6 @@ Ports
     contexts may be stepped one after the other, not concurrently.
 """
 
-from __future__ import annotations
 
 import dataclasses
 import copy
@@ -182,13 +181,69 @@ from pydrake.systems.framework import EventStatus, LeafSystem
 
 from drake_gh.control.reference import ReferenceHorizon, ReferenceTrajectory
 from drake_gh.plant.layout import StateIndex
-from drake_gh.scenario import MpcConfig
+from dataclasses import dataclass, field
 
 __all__ = ["MpcConfig", "MpcInfoIndex", "PathMpc", "SOLVERS", "TERMINAL_COSTS",
            "KinematicRun", "kinematic_closed_loop"]
 
 SOLVERS = ("osqp", "clarabel")
 TERMINAL_COSTS = ("lqr", "none")
+
+
+@dataclass
+class MpcConfig:
+    """Outer-loop MPC (seed Table 2, SPEC section 5; see control/mpc.py)."""
+
+    period_s: float = 0.01
+    horizon: int = 5
+    q_diag: list[float] = field(default_factory=lambda: [50.0, 50.0, 50.0])  # e_x, e_y, e_th
+    r_diag: list[float] = field(default_factory=lambda: [0.5, 1.0])  # dv, dw
+    v_max_mps: float = 0.75
+    a_max_mps2: float = 2.0
+    omega_max_radps: float = 1.5
+    domega_max_radps2: float = 3.2
+    row_clearance_m: float = 0.5
+    solver: str = "osqp"  # or "clarabel"
+    # "lqr": Riccati cost-to-go as the weight of e_N; "none": Q (see the module doc).
+    terminal_cost: str = "lqr"
+    # The Riccati weight is tabulated on this speed grid (and per path curvature).
+    terminal_speed_step_mps: float = 0.025
+    # Below this reference speed the lateral error is not controllable: e_N gets Q.
+    terminal_min_speed_mps: float = 0.05
+    # Row clearance, checked at the horizon steps below and at these times after
+    # the horizon's end, the last inputs held (empty: no look-ahead).
+    clearance_lookahead_s: list[float] = field(default_factory=lambda: [0.1, 0.25, 0.5, 1.0])
+    # Horizon steps k (1..N) whose predicted positions carry clearance rows
+    # (empty: the last, N).
+    clearance_steps: list[int] = field(default_factory=list)
+    # Only clearance rows within this distance [m] of their bound at the initial
+    # guess go to the solver (rows the solution then violates are added and the
+    # problem solved again, so the result is the same); inf: all rows.
+    clearance_screen_m: float = 0.1
+    # OSQP tolerances and iteration settings (see bench/mpc_bench.py).
+    eps_abs: float = 1e-5
+    eps_rel: float = 1e-5
+    osqp_rho: float = 0.1
+    osqp_scaling: int = 0
+    osqp_check_termination: int = 5
+    osqp_max_iter: int = 500
+    # OSQP gets the previous solution, shifted by one step, as initial guess.
+    warm_start: bool = True
+    # When OSQP fails, the same program is solved with Clarabel before falling
+    # back, and the next periods go to Clarabel directly.
+    rescue_with_clarabel: bool = True
+    rescue_hold_steps: int = 25
+    # Search window of the path projection around the last arc length.
+    projection_window_m: float = 1.0
+
+    def check(self, path: str = "control.mpc") -> None:
+        from drake_gh.schema import ConfigError
+
+        try:
+            checked_mpc_config(self)
+        except ValueError as err:
+            key, _, why = str(err).partition(": ")
+            raise ConfigError(f"{path}{key[3:]}", why) from None
 
 
 def checked_mpc_config(config) -> MpcConfig:
@@ -272,6 +327,9 @@ _TWO_PI = 2.0 * math.pi
 
 
 class PathMpc(LeafSystem):
+    info_columns = ("mpc_solve_time_s", "mpc_step_time_s", "mpc_status", "mpc_fallbacks",
+                    "v_max_cmd", "a_max_cmd", "lateral_error_m", "heading_error_rad",
+                    "mpc_solver_own_time_s")
     """Path-following MPC; see the module docstring for the formulation.
 
     ``lateral_bounds``: optional callable ``(x, y) -> (x_min, x_max) | None``, the

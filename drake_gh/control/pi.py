@@ -28,18 +28,31 @@ import numpy as np
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import LinearSystem, MatrixGain, Multiplexer, Saturation
 
-from drake_gh.plant.vehicle import WHEEL_SIDE
+from drake_gh.constants import MAX_TORQUE_NM, WHEEL_SIDE
+from drake_gh.schema import non_negative, one_of, positive
+
+ERROR_UNITS = ("rad_per_s", "m_per_s")
 
 
 @dataclasses.dataclass
-class PiGains:
+class PiConfig:
+    """Inner PI loops, one per side (seed Table 2)."""
+
     kp: float = 70.0
     ki: float = 40.0
-    k_aw: float = 70.0 / 40.0          # Table 2: K_aw = K_P / K_I
-    ref_filter_tau_s: float = 70.0 / 40.0   # Table 2: tau_f = K_P / K_I; 0 = pass-through
-    max_torque_nm: float = 25.0
-    error_unit: str = "rad_per_s"      # or "m_per_s" (MVSim's twist_pid)
+    # Back-calculation gain; Table 2 gives K_aw = K_P/K_I.
+    k_aw: float = 1.75
     anti_windup: bool = True
+    # Reference filter time constant; Table 2 gives tau_f = K_P/K_I; 0 = pass-through.
+    ref_filter_tau_s: float = 1.75
+    max_torque_nm: float = MAX_TORQUE_NM
+    # rad_per_s: the paper's design (default); m_per_s: MVSim's twist_pid.
+    error_unit: str = "rad_per_s"
+
+    def check(self, path: str = "control.pi") -> None:
+        non_negative(self, ("kp", "ki", "k_aw", "ref_filter_tau_s"), path)
+        positive(self, ("max_torque_nm",), path)
+        one_of(self.error_unit, ERROR_UNITS, f"{path}.error_unit")
 
 
 def side_mean_matrix() -> np.ndarray:
@@ -51,7 +64,7 @@ def side_mean_matrix() -> np.ndarray:
 
 
 class SpeedPi(Diagram):
-    def __init__(self, gains: PiGains, period_s: float, wheel_radius_m: float):
+    def __init__(self, gains: PiConfig, period_s: float, wheel_radius_m: float):
         super().__init__()
         h = period_s
         s = wheel_radius_m if gains.error_unit == "m_per_s" else 1.0

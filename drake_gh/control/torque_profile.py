@@ -1,11 +1,20 @@
 """Open-loop motor torque per side, a zero-order-hold profile (C++ source)."""
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from pydrake.trajectories import PiecewisePolynomial
 from pydrake.systems.primitives import TrajectorySource
 
-from drake_gh.scenario import TorqueBreakpoint
+
+@dataclass
+class TorqueBreakpoint:
+    """Motor torque per side from t_s on (zero-order hold)."""
+
+    t_s: float = 0.0
+    left_nm: float = 0.0
+    right_nm: float = 0.0
 
 
 def torque_profile_source(profile: list[TorqueBreakpoint], duration_s: float) -> TrajectorySource:

@@ -22,6 +22,8 @@ import numpy as np
 
 from pydrake.systems.primitives import MatrixGain
 
+from drake_gh.constants import TRACK_M, WHEEL_RADIUS_M
+
 __all__ = [
     "TRACK_M",
     "WHEEL_RADIUS_M",
@@ -32,10 +34,6 @@ __all__ = [
     "twist_to_wheel_matrix",
     "twist_to_wheel_refs_system",
 ]
-
-TRACK_M = 0.6  # y_L - y_R of the agricobiot vehicle
-WHEEL_RADIUS_M = 0.16
-
 
 def _check(track_m: float, wheel_radius_m: float | None = None) -> None:
     if not track_m > 0:

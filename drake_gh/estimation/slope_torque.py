@@ -16,12 +16,33 @@ assumes), p the scenario's payload.  tau_slope is zero below a body speed of
 """
 
 import math
+from dataclasses import dataclass
 
 from pydrake.systems.framework import LeafSystem
 
 from drake_gh.plant.layout import GroundIndex, StateIndex
-from drake_gh.plant.vehicle import G, VehicleParams
-from drake_gh.scenario import EstimatorConfig
+from drake_gh.constants import G
+from drake_gh.plant.vehicle import VehicleParams
+from drake_gh.schema import non_negative, one_of, positive
+
+SPEED_SOURCES = ("measured", "reference")
+
+
+@dataclass
+class EstimatorConfig:
+    """Slope-torque estimator (seed eq. 11-12, SPEC section 4)."""
+
+    period_s: float = 0.005
+    # Speed in the damping term C_D*w: ``measured`` side speed (paper code)
+    # or ``reference``.
+    speed_source: str = "measured"
+    # tau_slope is zeroed below this body speed (paper code).
+    min_speed_mps: float = 0.01
+
+    def check(self, path: str = "estimator") -> None:
+        positive(self, ("period_s",), path)
+        one_of(self.speed_source, SPEED_SOURCES, f"{path}.speed_source")
+        non_negative(self, ("min_speed_mps",), path)
 
 
 class SlopeTorqueEstimator(LeafSystem):
@@ -31,12 +52,11 @@ class SlopeTorqueEstimator(LeafSystem):
     Outputs ``tau_slope`` (2: left, right) [N m] and ``soil`` (1: the
     sector s used), both state."""
 
-    def __init__(self, config: EstimatorConfig, vehicle: VehicleParams,
-                 soil_coefficients: dict):
+    def __init__(self, config: EstimatorConfig, vehicle: VehicleParams, soils: dict):
         super().__init__()
-        self._m_pw = vehicle.total_mass_kg / vehicle.n_wheels
+        self._m_pw = vehicle.mass_per_wheel_kg
         self._R = vehicle.wheel_radius_m
-        self._coeffs = dict(soil_coefficients)
+        self._soils = dict(soils)   # soil id -> soil model (drake_gh.terrain.soil)
         self._min_speed = config.min_speed_mps
         self._use_ref = config.speed_source == "reference"
         self._tilt = self.DeclareVectorInputPort("tilt", 2)
@@ -55,12 +75,13 @@ class SlopeTorqueEstimator(LeafSystem):
                  speed_mps: float) -> tuple:
         if speed_mps < self._min_speed:
             return 0.0, 0.0
-        mu, c_d, c_rr = self._coeffs[soil]
-        f_rmax = mu * self._m_pw * G
-        f = self._m_pw * G * math.sin(pitch) + c_rr * self._m_pw * G * math.cos(pitch)
+        model = self._soils[soil]
+        m = self._m_pw
+        f_rmax = model.f_max(m)
+        f = m * G * math.sin(pitch) + model.rolling_force(m, pitch)
         f = max(-f_rmax, min(f, f_rmax))
         base = f * self._R
-        return base + c_d * w_left, base + c_d * w_right
+        return base + model.damping_torque(w_left), base + model.damping_torque(w_right)
 
     def _update(self, context, discrete_state):
         pitch = self._tilt.Eval(context)[0]

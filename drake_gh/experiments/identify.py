@@ -31,14 +31,10 @@ from pathlib import Path
 
 import numpy as np
 
-from drake_gh.scenario import (
-    ElevationConfig,
-    GreenhouseConfig,
-    InitialPose,
-    Scenario,
-    TorqueBreakpoint,
-    validate,
-)
+from drake_gh.control.torque_profile import TorqueBreakpoint
+from drake_gh.scenario import InitialPose, Scenario, validate
+from drake_gh.terrain.elevation import ElevationConfig
+from drake_gh.terrain.greenhouse import GreenhouseConfig
 from drake_gh.files import atomic_write, write_text
 from drake_gh.simulate import run_scenario
 

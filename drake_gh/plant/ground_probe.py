@@ -16,7 +16,8 @@ world frame.
 import math
 
 from drake_gh.plant.layout import GroundIndex
-from drake_gh.plant.vehicle import G, VehicleParams
+from drake_gh.constants import G
+from drake_gh.plant.vehicle import VehicleParams
 from drake_gh.terrain.ground import Ground
 from drake_gh.terrain.wheel_plane import WheelPlaneFit
 
@@ -31,7 +32,7 @@ class GroundProbe:
         self._fit = WheelPlaneFit(list(self._wheels)).fit
         # Bound once: under_wheels runs every physics step.
         self._soil_at = ground.soil_map.soil_at
-        self._coeffs = ground.soil_coefficients
+        self._soils = ground.soils
         self._height = ground.elevation.height
         # One-entry memo of under_wheels: the Terrain port (IMU, estimator, logs)
         # and the next physics step ask for the same pose.
@@ -41,13 +42,13 @@ class GroundProbe:
     def under_wheels(self, x: float, y: float, c: float, s: float) -> tuple:
         """What the physics step needs, for a pose (x, y) with heading cosine c and sine s:
         ``(k_1, k_2, k_3, k_4, F_gx, F_gy, pitch, sin_roll, s_x)`` with k_i the soil
-        coefficients (mu, C_D, C_rr) under wheel i, F_g the slope gravity force on the
+        model (drake_gh.terrain.soil) under wheel i, F_g the slope gravity force on the
         body (world frame), s_x the slope of the wheel plane along the heading."""
         pose = (x, y, c, s)
         if pose == self._last_pose:
             return self._last
         soil_at = self._soil_at
-        coeffs = self._coeffs
+        soils = self._soils
         height = self._height
         (x1, y1), (x2, y2), (x3, y3), (x4, y4) = self._wheels
         p1x = x + c * x1 - s * y1
@@ -65,8 +66,8 @@ class GroundProbe:
         gx = -G * math.sin(pitch)
         gy = -G * math.cos(pitch) * sin_roll
         m = self._mass
-        out = (coeffs[soil_at(p1x, p1y)], coeffs[soil_at(p2x, p2y)],
-               coeffs[soil_at(p3x, p3y)], coeffs[soil_at(p4x, p4y)],
+        out = (soils[soil_at(p1x, p1y)], soils[soil_at(p2x, p2y)],
+               soils[soil_at(p3x, p3y)], soils[soil_at(p4x, p4y)],
                m * (c * gx - s * gy), m * (s * gx + c * gy), pitch, sin_roll, s_x)
         self._last_pose = pose
         self._last = out
@@ -74,8 +75,10 @@ class GroundProbe:
 
     def sample(self, x: float, y: float, theta: float) -> list:
         """The ``ground`` vector (GroundIndex layout) for a pose."""
-        (m1, d1, r1), (m2, d2, r2), (m3, d3, r3), (m4, d4, r4), fgx, fgy, pitch, sin_roll, s_x \
-            = self.under_wheels(x, y, math.cos(theta), math.sin(theta))
+        k1, k2, k3, k4, fgx, fgy, pitch, sin_roll, s_x = self.under_wheels(
+            x, y, math.cos(theta), math.sin(theta))
+        (m1, d1, r1), (m2, d2, r2), (m3, d3, r3), (m4, d4, r4) = (
+            k1.coefficients, k2.coefficients, k3.coefficients, k4.coefficients)
         return [m1, m2, m3, m4, d1, d2, d3, d4, r1, r2, r3, r4, fgx, fgy,
                 pitch, math.asin(sin_roll), 100.0 * s_x,
                 float(self._soil_at(x, y))]

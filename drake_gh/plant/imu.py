@@ -6,12 +6,27 @@ indexed by the sample number, so a run gives the same numbers every time
 and whatever else is simulated.
 """
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from pydrake.systems.framework import LeafSystem
 
 from drake_gh.plant.layout import GroundIndex
-from drake_gh.scenario import ImuConfig
+from drake_gh.schema import non_negative, positive
+
+
+@dataclass
+class ImuConfig:
+    period_s: float = 0.005
+    pitch_noise_std_rad: float = 0.0
+    roll_noise_std_rad: float = 0.0
+    pitch_bias_rad: float = 0.0
+    roll_bias_rad: float = 0.0
+
+    def check(self, path: str = "imu") -> None:
+        positive(self, ("period_s",), path)
+        non_negative(self, ("pitch_noise_std_rad", "roll_noise_std_rad"), path)
 
 
 class Imu(LeafSystem):

@@ -11,6 +11,8 @@ at sensor and log rates only.  Indices are named here once; nothing else
 hard-codes them.
 """
 
+from drake_gh.constants import WHEEL_NAMES
+
 N_WHEELS = 4
 
 
@@ -54,3 +56,24 @@ class StateIndex:
     VY = 4
     OMEGA = 5
     SIZE = 6
+
+
+# Row names of the plant's output ports, in the layouts above: the log's
+# column names come from here (drake_gh.station), never from a second list.
+def _per_wheel(prefix: str) -> tuple:
+    return tuple(f"{prefix}_{n}" for n in WHEEL_NAMES)
+
+
+STATE_ROWS = ("x", "y", "theta", "vx_world", "vy_world", "omega_z")
+W_ROWS = _per_wheel("w")
+TILT_ROWS = ("pitch_imu", "roll_imu")
+GROUND_ROWS = (_per_wheel("mu") + _per_wheel("c_d") + _per_wheel("c_rr")
+               + ("F_gx", "F_gy", "pitch", "roll", "grade_pct", "soil"))
+CONTACT_ROWS = (_per_wheel("load_torque") + ("force_x", "force_y", "moment_z")
+                + _per_wheel("F_lon") + _per_wheel("F_lat") + _per_wheel("F_max")
+                + _per_wheel("slip") + ("F_gx", "F_gy"))
+
+assert len(STATE_ROWS) == StateIndex.SIZE and len(GROUND_ROWS) == GroundIndex.SIZE
+assert len(CONTACT_ROWS) == ContactIndex.SIZE
+assert GROUND_ROWS[GroundIndex.SOIL] == "soil" and CONTACT_ROWS[ContactIndex.F_LON] == "F_lon_lf"
+assert CONTACT_ROWS[ContactIndex.SLIP] == "slip_lf" and GROUND_ROWS[GroundIndex.PITCH] == "pitch"

@@ -6,14 +6,35 @@ re-derives a mass or an inertia on its own.
 
 import dataclasses
 
-from drake_gh.scenario import RobotConfig
+from drake_gh import constants as k
+from drake_gh.constants import G, WHEEL_NAMES, WHEEL_SIDE  # noqa: F401  (re-exported)
+from drake_gh.schema import in_range, non_negative, positive
 
-G = 9.81  # gravitational acceleration [m/s^2], as in MVSim
 
-# Wheel order used everywhere in the project: LF, RF, LR, RR.
-WHEEL_NAMES = ("lf", "rf", "lr", "rr")
-# Side of each wheel: 0 = left, 1 = right.
-WHEEL_SIDE = (0, 1, 0, 1)
+@dataclasses.dataclass
+class RobotConfig:
+    """AgriCobIoT I (Husky A200 base), the benchmark's ``agricobiot`` vehicle."""
+
+    chassis_mass_kg: float = k.CHASSIS_MASS_KG
+    payload_kg: float = 0.0
+    wheel_mass_kg: float = k.WHEEL_MASS_KG
+    wheel_radius_m: float = k.WHEEL_RADIUS_M
+    wheel_width_m: float = k.WHEEL_WIDTH_M
+    # Wheel centres at (+-wheel_x_m, +-wheel_y_m) in the body frame.
+    wheel_x_m: float = k.WHEEL_X_M
+    wheel_y_m: float = k.WHEEL_Y_M
+    # Chassis footprint used for the yaw inertia (uniform box) and drawings.
+    body_length_m: float = k.BODY_LENGTH_M
+    body_width_m: float = k.BODY_WIDTH_M
+    # Box2D velocity damping, v <- v / (1 + c*h).
+    linear_damping_per_s: float = k.BOX2D_DAMPING_PER_S
+    angular_damping_per_s: float = k.BOX2D_DAMPING_PER_S
+
+    def check(self, path: str = "robot") -> None:
+        in_range(self.payload_kg, 0, k.MAX_PAYLOAD_KG, f"{path}.payload_kg")
+        positive(self, ("chassis_mass_kg", "wheel_mass_kg", "wheel_radius_m", "wheel_width_m",
+                        "wheel_x_m", "wheel_y_m", "body_length_m", "body_width_m"), path)
+        non_negative(self, ("linear_damping_per_s", "angular_damping_per_s"), path)
 
 
 @dataclasses.dataclass(frozen=True)

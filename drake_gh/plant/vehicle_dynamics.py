@@ -31,7 +31,7 @@ class VehicleDynamics(LeafSystem):
     def __init__(self, friction: TerrainFriction, vehicle: VehicleParams, period_s: float):
         super().__init__()
         self._contact = friction.contact
-        self._tyre = friction.tyre
+        self._tyres = friction.tyres
         self._under_wheels = friction.probe.under_wheels
         assert [side for _, _, side in friction.wheel_data] == [0, 1, 0, 1]  # LF, RF, LR, RR
         # Wheel positions (x1, y1, ..., x4, y4), unpacked once per step.
@@ -62,12 +62,12 @@ class VehicleDynamics(LeafSystem):
         k1, k2, k3, k4, fgx, fgy = self._under_wheels(X, Y, c, s)[:6]
         vx = c * vxw + s * vyw
         vy = -s * vxw + c * vyw
-        tyre = self._tyre
+        tyres = self._tyres
         x1, y1, x2, y2, x3, y3, x4, y4 = self._wheel_xy
-        a1, b1, l1, _, _ = tyre(k1, x1, y1, w1, tl, vx, vy, om)
-        a2, b2, l2, _, _ = tyre(k2, x2, y2, w2, tr, vx, vy, om)
-        a3, b3, l3, _, _ = tyre(k3, x3, y3, w3, tl, vx, vy, om)
-        a4, b4, l4, _, _ = tyre(k4, x4, y4, w4, tr, vx, vy, om)
+        a1, b1, l1, _, _ = tyres[k1](x1, y1, w1, tl, vx, vy, om)
+        a2, b2, l2, _, _ = tyres[k2](x2, y2, w2, tr, vx, vy, om)
+        a3, b3, l3, _, _ = tyres[k3](x3, y3, w3, tl, vx, vy, om)
+        a4, b4, l4, _, _ = tyres[k4](x4, y4, w4, tr, vx, vy, om)
         fx = b1 + b2 + b3 + b4
         fy = a1 + a2 + a3 + a4
         mz = x1 * a1 + x2 * a2 + x3 * a3 + x4 * a4 - (y1 * b1 + y2 * b2 + y3 * b3 + y4 * b4)

@@ -22,30 +22,47 @@ All distances are to plant *centres*; the MVSim collision box of a ``plant_tomat
 is 1.0 m x 1.0 m around its centre, and foliage width is not modelled here.
 """
 
-from __future__ import annotations
 
 from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["GreenhouseLayout", "Greenhouse", "benchmark_start_pose"]
+from drake_gh.constants import AISLE_PITCH_M, N_AISLES, PLANT_JITTER_M, START_POSE
+from drake_gh.schema import non_negative, positive, require
+
+__all__ = ["GreenhouseConfig", "GreenhouseLayout", "Greenhouse", "benchmark_start_pose"]
+
+
+@dataclass
+class GreenhouseConfig:
+    """Crop rows of the benchmark greenhouse (obstacles for the MPC and maps)."""
+
+    enabled: bool = True
+    n_aisles: int = N_AISLES
+    aisle_pitch_m: float = AISLE_PITCH_M
+    plant_jitter_m: float = PLANT_JITTER_M
+
+    def check(self, path: str = "terrain.greenhouse") -> None:
+        require(self.n_aisles >= 1, f"{path}.n_aisles", f"must be >= 1, got {self.n_aisles}")
+        positive(self, ("aisle_pitch_m",), path)
+        non_negative(self, ("plant_jitter_m",), path)
 
 
 def benchmark_start_pose() -> tuple[float, float, float]:
     """(x [m], y [m], heading [deg]) of the benchmark robot: (10.1, 3.0, 90)."""
-    return (10.1, 3.0, 90.0)
+    return START_POSE
 
 
 @dataclass
 class GreenhouseLayout:
     """Parameters of the crop-row layout (defaults: the benchmark world)."""
 
-    n_aisles: int = 5  # crop rows = aisles (aisle k lies west of row k)
-    aisle_pitch_m: float = 4.0
+    n_aisles: int = N_AISLES  # crop rows = aisles (aisle k lies west of row k)
+    aisle_pitch_m: float = AISLE_PITCH_M
     row_x_m: tuple = (3.4, 4.6)  # west and east plant line of row 0
     south_block_y_m: tuple = (1.5, 12.5)  # nominal y span; plants at y0 + i*(y1-y0)/n
     north_block_y_m: tuple = (15.2, 21.2)
-    plant_jitter_m: float = 0.35  # each coordinate + U[0, jitter)
+    plant_jitter_m: float = PLANT_JITTER_M  # each coordinate + U[0, jitter)
     plants_south: int = 15  # plants per line in the south block
     plants_north: int = 10  # plants per line in the north block
     first_aisle_x_m: float = 2.1  # nominal centre of aisle 0

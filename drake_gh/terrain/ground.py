@@ -1,65 +1,105 @@
-"""The ground of a scenario: soil map + elevation source + greenhouse rows.
+"""The ground of a scenario: soil models + soil map + elevation + greenhouse rows.
 
-``build_ground(scenario)`` is the one place that turns the scenario's terrain
-block into terrain objects; the plant's ``Terrain`` system, the controllers
-(soil at the robot's position, crop rows) and the map figures all use it.
+``TerrainConfig`` is the scenario's ``terrain`` block; ``build_ground`` is the
+one place that turns it into terrain objects.  The plant's ``Terrain`` and
+friction systems, the estimator, the limits, the metrics and the map figures
+all use the same :class:`Ground`, and through it the same soil models.
 """
 
 import dataclasses
+from dataclasses import dataclass, field
 
-from drake_gh.scenario import Scenario, resolve_path
-from drake_gh.terrain.elevation import (
-    ElevationSource,
-    FlatElevation,
-    ImageElevation,
-    ProceduralElevation,
-    RampElevation,
+from drake_gh.schema import ConfigError, one_of, require
+from drake_gh.terrain.elevation import ElevationConfig, ElevationSource
+from drake_gh.terrain.greenhouse import Greenhouse, GreenhouseConfig, GreenhouseLayout
+from drake_gh.terrain.soil import SoilConfig, default_soil, paper_soils, soil_model
+from drake_gh.terrain.soil_map import (
+    OVERLAP_RULES,
+    SectorConfig,
+    SoilMap,
+    benchmark_sector_configs,
 )
-from drake_gh.terrain.greenhouse import Greenhouse, GreenhouseLayout
-from drake_gh.terrain.soil_map import SectorBox, SoilMap
+
+
+@dataclass
+class TerrainConfig:
+    soils: list[SoilConfig] = field(default_factory=paper_soils)
+    sectors: list[SectorConfig] = field(default_factory=benchmark_sector_configs)
+    default_soil: SoilConfig = field(default_factory=default_soil)
+    # What to do where two sectors overlap: error | first | last.
+    sector_overlap: str = "error"
+    # MVSim >= 2026 rolling resistance T_rr = C_rr*m_p*g*R*tanh(100*w);
+    # false gives strict MVSim-classic parity.
+    rolling_resistance: bool = True
+    elevation: ElevationConfig = field(default_factory=ElevationConfig)
+    greenhouse: GreenhouseConfig = field(default_factory=GreenhouseConfig)
+
+    def soil_configs(self) -> list[tuple[str, SoilConfig]]:
+        """(key path, soil) of every soil, the default one last."""
+        return ([(f"soils[{i}]", s) for i, s in enumerate(self.soils)]
+                + [("default_soil", self.default_soil)])
+
+    def soil(self, soil_id: int) -> SoilConfig:
+        for _, s in self.soil_configs():
+            if s.id == soil_id:
+                return s
+        raise KeyError(soil_id)
+
+    def check(self, path: str = "terrain", base_dir=".") -> None:
+        ids = set()
+        for key, s in self.soil_configs():
+            s.check(f"{path}.{key}")
+            require(s.id not in ids, f"{path}.{key}.id", f"duplicate soil id {s.id}")
+            ids.add(s.id)
+        for i, z in enumerate(self.sectors):
+            z.check(f"{path}.sectors[{i}]")
+            require(z.soil in ids, f"{path}.sectors[{i}].soil",
+                    f"no soil with id {z.soil} in {path}.soils")
+        one_of(self.sector_overlap, OVERLAP_RULES, f"{path}.sector_overlap")
+        if self.sector_overlap == "error":
+            for i, a in enumerate(self.sectors):
+                for j in range(i + 1, len(self.sectors)):
+                    b = self.sectors[j]
+                    if a.box().intersection_area(b.box()) > 0.0:
+                        raise ConfigError(
+                            f"{path}.sectors[{j}]",
+                            f"overlaps {path}.sectors[{i}] ({a.name or i}); "
+                            f"set {path}.sector_overlap to first or last to allow it")
+        self.elevation.check(f"{path}.elevation", base_dir)
+        self.greenhouse.check(f"{path}.greenhouse")
 
 
 @dataclasses.dataclass
 class Ground:
     soil_map: SoilMap
     elevation: ElevationSource
-    # soil id -> (mu, c_d [N m s/rad], c_rr)
-    soil_coefficients: dict
-    soil_names: dict
+    # soil id -> soil model (drake_gh.terrain.soil): the one soil seam
+    soils: dict
     greenhouse: Greenhouse | None
     rolling_resistance: bool
 
-    def coefficients_at(self, x: float, y: float) -> tuple:
-        return self.soil_coefficients[self.soil_map.soil_at(x, y)]
+    @property
+    def soil_names(self) -> dict:
+        return {k: m.name for k, m in self.soils.items()}
+
+    def soil_at(self, x: float, y: float):
+        """The soil model under a world point."""
+        return self.soils[self.soil_map.soil_at(x, y)]
 
 
-def make_elevation(sc: Scenario) -> ElevationSource:
-    e = sc.terrain.elevation
-    if e.kind == "flat":
-        return FlatElevation(0.0)
-    if e.kind == "ramp":
-        return RampElevation(e.grade_pct, e.uphill_heading_deg, e.origin_x_m, e.origin_y_m)
-    if e.kind == "procedural":
-        return ProceduralElevation(e.seed, e.grade_cap_pct, e.wavelength_m, e.n_modes)
-    if e.kind == "image":
-        return ImageElevation(resolve_path(sc, e.image_path), e.resolution_m,
-                              e.corner_min_x_m, e.corner_min_y_m, e.min_z_m, e.max_z_m)
-    raise ValueError(f"unknown elevation kind {e.kind!r}")
-
-
-def build_ground(sc: Scenario) -> Ground:
-    t = sc.terrain
-    boxes = [SectorBox(z.soil, z.x_min_m, z.x_max_m, z.y_min_m, z.y_max_m, z.name)
-             for z in t.sectors]
-    soil_map = SoilMap(boxes, t.default_soil.id, t.sector_overlap)
-    coeffs = {s.id: (s.mu, s.c_d_nms_per_rad, s.c_rr) for s in t.soils}
-    coeffs[t.default_soil.id] = (t.default_soil.mu, t.default_soil.c_d_nms_per_rad,
-                                 t.default_soil.c_rr)
-    names = {s.id: s.name for s in t.soils}
-    names[t.default_soil.id] = t.default_soil.name
+def build_ground(config, seed: int | None = None, base_dir=".") -> Ground:
+    """The ground of a scenario or of its ``terrain`` block (a TerrainConfig);
+    ``seed`` (default: the scenario's) draws the crop rows' jitter; relative
+    file paths are taken from ``base_dir``."""
+    if hasattr(config, "terrain"):
+        seed = config.seed if seed is None else seed
+        config = config.terrain
+    t = config
+    seed = 0 if seed is None else seed
+    soil_map = SoilMap([z.box() for z in t.sectors], t.default_soil.id, t.sector_overlap)
+    soils = {s.id: soil_model(s) for _, s in t.soil_configs()}
     greenhouse = None
     if t.greenhouse.enabled:
-        greenhouse = Greenhouse(GreenhouseLayout.from_config(t.greenhouse), seed=sc.seed)
-    return Ground(soil_map=soil_map, elevation=make_elevation(sc), soil_coefficients=coeffs,
-                  soil_names=names, greenhouse=greenhouse,
-                  rolling_resistance=t.rolling_resistance)
+        greenhouse = Greenhouse(GreenhouseLayout.from_config(t.greenhouse), seed=seed)
+    return Ground(soil_map=soil_map, elevation=t.elevation.source(base_dir), soils=soils,
+                  greenhouse=greenhouse, rolling_resistance=t.rolling_resistance)

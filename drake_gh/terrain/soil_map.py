@@ -4,16 +4,47 @@ Soil ids follow the soil table of SPEC section 3 (1 gravel sand, 2 concrete,
 3 compact sand); outside every box the map returns its default soil.
 """
 
-from __future__ import annotations
 
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["SectorBox", "SoilMap", "SoilMapError", "benchmark_sectors", "OVERLAP_RULES"]
+from drake_gh.constants import BENCHMARK_SECTORS
+from drake_gh.schema import fmt, require
+
+__all__ = ["SectorBox", "SectorConfig", "SoilMap", "SoilMapError", "benchmark_sectors",
+           "benchmark_sector_configs", "OVERLAP_RULES"]
 
 OVERLAP_RULES = ("error", "first", "last")
+
+
+@dataclass
+class SectorConfig:
+    """An axis-aligned zone of the greenhouse floor with one soil."""
+
+    name: str = ""
+    soil: int = 0
+    x_min_m: float = 0.0
+    x_max_m: float = 0.0
+    y_min_m: float = 0.0
+    y_max_m: float = 0.0
+
+    def check(self, path: str) -> None:
+        require(self.x_max_m > self.x_min_m, f"{path}.x_max_m",
+                f"must be > x_min_m ({fmt(self.x_min_m)}), got {fmt(self.x_max_m)}")
+        require(self.y_max_m > self.y_min_m, f"{path}.y_max_m",
+                f"must be > y_min_m ({fmt(self.y_min_m)}), got {fmt(self.y_max_m)}")
+
+    def box(self) -> "SectorBox":
+        return SectorBox(self.soil, self.x_min_m, self.x_max_m, self.y_min_m, self.y_max_m,
+                         self.name)
+
+
+def benchmark_sector_configs() -> list[SectorConfig]:
+    """The benchmark's three soil sectors as scenario entries (SPEC section 3)."""
+    return [SectorConfig(name, soil, x0, x1, y0, y1)
+            for name, soil, x0, x1, y0, y1 in BENCHMARK_SECTORS]
 
 
 class SoilMapError(ValueError):
@@ -46,11 +77,7 @@ class SectorBox:
 
 def benchmark_sectors() -> list[SectorBox]:
     """The three soil sectors of the benchmark greenhouse (SPEC section 3)."""
-    return [
-        SectorBox(3, 2.0, 24.7, 1.09, 12.7, "compact sand"),
-        SectorBox(2, 2.0, 24.7, 12.7, 15.0, "concrete"),
-        SectorBox(1, 2.0, 24.7, 15.0, 21.6, "gravel sand"),
-    ]
+    return [SectorBox(soil, x0, x1, y0, y1, name) for name, soil, x0, x1, y0, y1 in BENCHMARK_SECTORS]
 
 
 class SoilMap:

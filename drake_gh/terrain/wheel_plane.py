@@ -43,11 +43,9 @@ import math
 
 import numpy as np
 
+from drake_gh.constants import AGRICOBIOT_WHEELS_XY
+
 __all__ = ["WheelPlaneFit", "attitude_from_slopes", "gravity_in_body", "AGRICOBIOT_WHEELS_XY"]
-
-#: Wheel centres of the benchmark vehicle in the body frame [m]: LF, RF, LR, RR.
-AGRICOBIOT_WHEELS_XY = ((0.265, 0.3), (0.265, -0.3), (-0.265, 0.3), (-0.265, -0.3))
-
 
 class WheelPlaneFit:
     """Least-squares plane ``z = z0 + s_x xb + s_y yb`` through heights under the wheels.

@@ -17,12 +17,12 @@ class DiagramFormatError(DiagramExportError):
     """The output file's extension is not a format this exports (bad input)."""
 
 
-def diagram_dot(scenario: Scenario, max_depth: int = 2) -> str:
+def diagram_dot(scenario: Scenario, max_depth: int = 3) -> str:
     loop = build_closed_loop(scenario)
     return loop.diagram.GetGraphvizString(max_depth=max_depth)
 
 
-def export_diagram(scenario: Scenario, out_path, max_depth: int = 2) -> list:
+def export_diagram(scenario: Scenario, out_path, max_depth: int = 3) -> list:
     """Writes ``out_path`` (.dot, .svg or .png); returns the files written."""
     from drake_gh.files import atomic_write, write_text
 

@@ -53,7 +53,7 @@ def write_replay(run_dir, out_path=None, fps: float = 20.0, terrain_step_m: floa
     from pydrake.geometry import Box, Cylinder, Meshcat, MeshcatAnimation, Rgba
     from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 
-    from drake_gh.closed_loop import make_path
+    from drake_gh.stacks.mpc_cascade import make_path
     from drake_gh.files import write_text
 
     run = Path(run_dir)

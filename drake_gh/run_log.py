@@ -1,0 +1,107 @@
+"""The run's log: which ports are logged and what their columns are called.
+
+Every system that is logged names the rows of its port (the plant's layouts
+in ``plant/layout.py``, ``PathMpc.info_columns``, ...).  A controller stack or
+the station hands the builder a :class:`LogPart`: its signals (port + row
+names) and a function that turns the logged rows into the log's columns, in
+the order they appear in ``log.csv`` (e.g. the body-frame speed from the
+world-frame state).  One logger, on a multiplexer whose inputs carry the
+signals' names, records them all at the log period; :func:`collect_log`
+turns its record into the columns.
+"""
+
+import dataclasses
+from typing import Callable
+
+import numpy as np
+
+from pydrake.systems.framework import BasicVector, LeafSystem
+from pydrake.systems.primitives import LogVectorOutput
+
+
+@dataclasses.dataclass
+class LogSignal:
+    """An output port to log; ``rows`` names each of its rows (None: a row
+    the log does not need)."""
+
+    name: str
+    port: object
+    rows: tuple
+
+
+def _rows_as_columns(raw: dict, signals) -> dict:
+    return {r: raw[s.name][r] for s in signals for r in s.rows if r is not None}
+
+
+@dataclasses.dataclass
+class LogPart:
+    """Signals and the columns made of them: ``columns(raw)`` gets every
+    logged signal's rows (``raw[signal][row]``, plus ``raw["t"]``) and returns
+    this part's columns in order; by default the signals' named rows."""
+
+    signals: list
+    columns: Callable | None = None
+
+    def make_columns(self, raw: dict) -> dict:
+        if self.columns is None:
+            return _rows_as_columns(raw, self.signals)
+        return self.columns(raw)
+
+
+class LogMux(LeafSystem):
+    """Concatenates the logged signals; one input port per signal, named after
+    it, so that the diagram shows what the logger records."""
+
+    def __init__(self, signals):
+        super().__init__()
+        self.inputs = [self.DeclareVectorInputPort(s.name, s.port.size()) for s in signals]
+        self._size = sum(s.port.size() for s in signals)
+        self.DeclareVectorOutputPort("y0", BasicVector(self._size), self._calc)
+
+    def _calc(self, context, output):
+        output.SetFromVector(np.concatenate([p.Eval(context) for p in self.inputs]))
+
+
+@dataclasses.dataclass
+class RunLogger:
+    logger: object
+    parts: list
+    slices: dict      # signal name -> rows of the logger's vector
+    rows: dict        # signal name -> row names
+
+
+def add_logger(builder, parts, period_s: float) -> RunLogger:
+    """Wires one logger for all ``parts`` (a list of LogPart)."""
+    signals = [s for part in parts for s in part.signals]
+    names = [s.name for s in signals]
+    dup = {n for n in names if names.count(n) > 1}
+    if dup:
+        raise ValueError(f"logged signals named twice: {sorted(dup)}")
+    for s in signals:
+        if len(s.rows) != s.port.size():
+            raise ValueError(f"log signal {s.name!r}: {len(s.rows)} row names for a port of "
+                             f"size {s.port.size()}")
+    mux = builder.AddNamedSystem("log_mux", LogMux(signals))
+    slices, start = {}, 0
+    for s, port in zip(signals, mux.inputs):
+        builder.Connect(s.port, port)
+        slices[s.name] = slice(start, start + s.port.size())
+        start += s.port.size()
+    logger = LogVectorOutput(mux.get_output_port(), builder, period_s)
+    logger.set_name("log")
+    return RunLogger(logger, list(parts), slices, {s.name: s.rows for s in signals})
+
+
+def collect_log(run_logger: RunLogger, context) -> dict:
+    """The log's columns (name -> array of floats), in order, from a
+    simulated context."""
+    log = run_logger.logger.FindLog(context)
+    data = log.data()
+    raw = {"t": log.sample_times()}
+    for name, sl in run_logger.slices.items():
+        block = data[sl]
+        raw[name] = {r: block[i] for i, r in enumerate(run_logger.rows[name]) if r is not None}
+    out = {"t": raw["t"]}
+    for part in run_logger.parts:
+        out.update(part.make_columns(raw))
+    return {k: np.asarray(v, float) for k, v in out.items()}

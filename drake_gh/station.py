@@ -1,0 +1,111 @@
+"""The station: the robot as a controller sees it (plant, IMU, slope-torque
+estimator), built from a scenario the way manipulation's
+``MakeHardwareStation`` builds a hardware station.
+
+``make_station(scenario)`` returns a :class:`Station`, a Drake ``Diagram``
+with the ports a real robot and its logs have:
+
+- input ``tau`` (motor torque per side, L and R) [N m]; ``w_ref`` (side
+  speed references, only read with ``estimator.speed_source: reference``);
+- outputs ``state`` (chassis pose and world velocity), ``w`` (wheel speeds),
+  ``tilt`` (IMU pitch/roll), ``ground`` (terrain under the robot),
+  ``contact`` (tyre forces and slip diagnostics), ``tau_slope`` (the
+  estimator's slope torque per side) and ``soil`` (the sector it used).
+
+Controller stacks (``drake_gh.stacks``) are added around the station, never
+inside it.  :meth:`Station.log_part` names the columns of what it logs.
+"""
+
+import math
+
+import numpy as np
+
+from pydrake.systems.framework import Diagram, DiagramBuilder
+
+from drake_gh.constants import SIDE_NAMES, WHEEL_NAMES
+from drake_gh.estimation.slope_torque import SlopeTorqueEstimator
+from drake_gh.plant.layout import CONTACT_ROWS, GROUND_ROWS, STATE_ROWS, TILT_ROWS, W_ROWS
+from drake_gh.plant.plant import Plant
+from drake_gh.plant.vehicle import vehicle_params
+from drake_gh.run_log import LogPart, LogSignal
+from drake_gh.terrain.ground import Ground, build_ground
+
+STATION_OUTPUTS = ("state", "w", "tilt", "ground", "contact", "tau_slope", "soil")
+
+
+class Station(Diagram):
+    def __init__(self, scenario, ground: Ground | None = None):
+        super().__init__()
+        sc = scenario
+        self.scenario = sc
+        self.ground = ground or build_ground(sc.terrain, sc.seed)
+        self.vehicle = vehicle_params(sc.robot)
+        b = DiagramBuilder()
+        self.plant = b.AddNamedSystem("plant", Plant(sc, self.ground, self.vehicle))
+        self.estimator = b.AddNamedSystem("slope_torque_estimator", SlopeTorqueEstimator(
+            sc.estimator, self.vehicle, self.ground.soils))
+        for port in ("tilt", "w", "ground", "state"):
+            b.Connect(self.plant.GetOutputPort(port), self.estimator.GetInputPort(port))
+        b.ExportInput(self.plant.GetInputPort("tau"), "tau")
+        b.ExportInput(self.estimator.GetInputPort("w_ref"), "w_ref")
+        for name in ("state", "w", "tilt", "ground", "contact"):
+            b.ExportOutput(self.plant.GetOutputPort(name), name)
+        for name in ("tau_slope", "soil"):
+            b.ExportOutput(self.estimator.GetOutputPort(name), name)
+        b.BuildInto(self)
+        self.set_name("station")
+
+    def set_initial_pose(self, root_context, x_m: float, y_m: float, heading_rad: float,
+                         speed_mps: float = 0.0) -> None:
+        """Places the robot (at rest unless a forward speed is given); takes
+        the context of the whole diagram the station is in."""
+        self.plant.set_initial_conditions(self.plant.GetMyMutableContextFromRoot(root_context),
+                                          x_m, y_m, heading_rad, speed_mps)
+
+    def log_part(self, tau_port) -> LogPart:
+        """The station's columns of log.csv; ``tau_port`` is what drives the
+        station's ``tau`` input (the stack's torque)."""
+        signals = [
+            LogSignal("state", self.GetOutputPort("state"), STATE_ROWS),
+            LogSignal("w", self.GetOutputPort("w"), W_ROWS),
+            LogSignal("tau", tau_port, tuple(f"tau_{s}" for s in SIDE_NAMES)),
+            LogSignal("tilt", self.GetOutputPort("tilt"), TILT_ROWS),
+            LogSignal("ground", self.GetOutputPort("ground"), GROUND_ROWS),
+            LogSignal("contact", self.GetOutputPort("contact"), CONTACT_ROWS),
+            LogSignal("tau_slope", self.GetOutputPort("tau_slope"),
+                      tuple(f"tau_slope_{s}" for s in SIDE_NAMES)),
+        ]
+        return LogPart(signals, station_columns)
+
+
+def station_columns(raw: dict) -> dict:
+    """The plant's columns of log.csv (README, "Outputs"), from its logged rows."""
+    st, gr, co = raw["state"], raw["ground"], raw["contact"]
+    th = st["theta"]
+    c, s = np.cos(th), np.sin(th)
+    vxw, vyw = st["vx_world"], st["vy_world"]
+    col = {"x": st["x"], "y": st["y"], "theta": th,
+           "vx": c * vxw + s * vyw, "vy": -s * vxw + c * vyw, "omega_z": st["omega_z"]}
+    col.update(raw["w"])
+    col.update(raw["tau"])
+    col.update(pitch=gr["pitch"], roll=gr["roll"])
+    col.update(raw["tilt"])
+    col.update(grade_pct=gr["grade_pct"], soil=gr["soil"])
+    for q in ("F_lon", "F_lat"):
+        col.update({f"{q}_{n}": co[f"{q}_{n}"] for n in WHEEL_NAMES})
+    f_max = [co[f"F_max_{n}"] for n in WHEEL_NAMES]
+    col["F_max"] = np.vstack(f_max).min(axis=0)
+    col.update({f"F_max_{n}": f for n, f in zip(WHEEL_NAMES, f_max)})
+    col.update({f"slip_{n}": co[f"slip_{n}"] for n in WHEEL_NAMES})
+    col.update(raw["tau_slope"])
+    return col
+
+
+def make_station(scenario, ground: Ground | None = None) -> Station:
+    """The station of a scenario (its ground built from ``terrain`` unless given)."""
+    return Station(scenario, ground)
+
+
+def initial_pose_rad(scenario) -> tuple:
+    p = scenario.initial_pose
+    return p.x_m, p.y_m, math.radians(p.heading_deg)

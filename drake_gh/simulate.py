@@ -50,14 +50,18 @@ def resolve_offline_limits(scenario: Scenario, progress: bool = False) -> Scenar
 
 
 def run_scenario(scenario: Scenario, progress: bool = False, loop: ClosedLoop | None = None,
-                 chunk_s: float = 1.0) -> RunResult:
+                 chunk_s: float = 1.0, stack=None) -> RunResult:
     """Simulates the scenario from its initial pose for its duration.
 
-    Raises SimulationError if the state becomes non-finite.
+    ``stack``: a controller stack of your own (``add_to(builder, station,
+    scenario) -> Stack``) instead of the one ``command.mode`` names; ``loop``:
+    an already built closed loop.  Raises SimulationError if the state
+    becomes non-finite.
     """
     if loop is None:
-        scenario = resolve_offline_limits(scenario, progress)
-        loop = build_closed_loop(scenario)
+        if stack is None:
+            scenario = resolve_offline_limits(scenario, progress)
+        loop = build_closed_loop(scenario, stack=stack)
     simulator = Simulator(loop.diagram)
     context = simulator.get_mutable_context()
     loop.station.set_initial_pose(context, *initial_pose_rad(scenario))

@@ -9,12 +9,52 @@ import argparse
 import sys
 from pathlib import Path
 
+DEFAULT_SCENARIO = "test2_sectors.yaml"
+
+
+def version() -> str:
+    """The installed package's version, else the one in the checkout's pyproject.toml."""
+    from importlib import metadata
+
+    try:
+        return metadata.version("drake_gh")
+    except metadata.PackageNotFoundError:
+        import re
+
+        pyproject = Path(__file__).resolve().parents[1] / "pyproject.toml"
+        m = re.search(r'^version\s*=\s*"([^"]+)"', pyproject.read_text()
+                      if pyproject.is_file() else "", re.MULTILINE)
+        return m.group(1) if m else "unknown"
+
+
+class _HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Shows an option's default unless it has none worth showing (None, off, empty)."""
+
+    def _get_help_string(self, action):
+        if action.default in (None, False, [], argparse.SUPPRESS) or "%(default)" in action.help:
+            return action.help
+        return super()._get_help_string(action)
+
+
+def _check_out_dir(args, option: str = "--out") -> None:
+    from drake_gh.files import check_output_dir
+
+    check_output_dir(args.out, option)
+
 
 def _add_scenario_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("scenario", help="scenario YAML file")
+    _add_set(p, "override a scenario key, e.g. --set robot.payload_kg=70 "
+                "(list items as terrain.soils[1].mu=0.9); repeatable")
+
+
+def _add_set(p: argparse.ArgumentParser, text: str) -> None:
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                   help="override a scenario key, e.g. --set robot.payload_kg=70 "
-                        "(list items as terrain.soils[1].mu=0.9); repeatable")
+                   help=text)
+
+
+def _add_quiet(p: argparse.ArgumentParser, what: str = "no progress lines on stderr") -> None:
+    p.add_argument("--quiet", action="store_true", help=what)
 
 
 def _closed_loop_summary(m: dict) -> str:
@@ -30,16 +70,20 @@ def _closed_loop_summary(m: dict) -> str:
 
 
 def _cmd_run(args) -> int:
+    from drake_gh.files import run_outputs_present
     from drake_gh.scenario import load_scenario
     from drake_gh.simulate import SimulationError, run_scenario, write_outputs
 
     sc = load_scenario(args.scenario, args.overrides)
+    _check_out_dir(args)
     try:
         result = run_scenario(sc, progress=not args.quiet)
     except SimulationError as err:
         print(f"{args.scenario}: simulation failed: {err}", file=sys.stderr)
         return 1
+    before = run_outputs_present(args.out)
     files = write_outputs(result, args.out, plot=not args.no_plot)
+    removed = [f.name for f in before if not f.exists()]
     m = result.metrics
     pose = m["final_pose"]
     print(f"{sc.name}: {sc.duration_s:g} s simulated in {result.wall_time_s:.2f} s "
@@ -47,7 +91,8 @@ def _cmd_run(args) -> int:
           f"({pose['x_m']:.2f}, {pose['y_m']:.2f}) m, heading {pose['heading_deg']:.1f} deg; "
           f"distance {m['distance_m']:.2f} m; peak |F_lon|/F_max {m['peak_F_lon_over_F_max']:.2f}; "
           f"slip {m['time_in_slip_s']:.2f} s" + _closed_loop_summary(m)
-          + f" -> {Path(args.out)}/ ({', '.join(f.name for f in files)})")
+          + f" -> {Path(args.out)}/ ({', '.join(f.name for f in files)})"
+          + (f"; removed the earlier run's {', '.join(removed)}" if removed else ""))
     return 0
 
 
@@ -55,7 +100,10 @@ def _cmd_diagram(args) -> int:
     from drake_gh.scenario import load_scenario
     from drake_gh.viz.diagram_export import DiagramExportError, DiagramFormatError, export_diagram
 
+    from drake_gh.files import check_output_file
+
     sc = load_scenario(args.scenario, args.overrides)
+    check_output_file(args.out)
     try:
         files = export_diagram(sc, args.out, args.depth)
     except DiagramFormatError as err:
@@ -69,9 +117,15 @@ def _cmd_diagram(args) -> int:
 
 
 def _cmd_reproduce(args) -> int:
-    from drake_gh.experiments.reproduce import reproduce
+    from drake_gh.experiments.reproduce import SCENARIOS, reproduce
+    from drake_gh.files import shipped_scenarios_dir
 
-    scen_dir = Path(args.scenarios)
+    scen_dir = Path(args.scenarios) if args.scenarios is not None else shipped_scenarios_dir()
+    for name in SCENARIOS.values():
+        if not (scen_dir / name).is_file():
+            print(f"drake-gh reproduce: --scenarios: {scen_dir}: no {name} there", file=sys.stderr)
+            return 2
+    _check_out_dir(args)
     out = reproduce(scen_dir, args.out, args.overrides, progress=not args.quiet,
                     write_runs=args.write_runs)
     print(Path(out["files"][1]).read_text(), end="")
@@ -84,7 +138,12 @@ def _cmd_identify(args) -> int:
                                                write_identification)
     from drake_gh.scenario import load_scenario
 
+    if args.scenario is None:
+        from drake_gh.files import shipped_scenarios_dir
+
+        args.scenario = str(shipped_scenarios_dir() / DEFAULT_SCENARIO)
     base = load_scenario(args.scenario, args.overrides)
+    _check_out_dir(args)
     cfg = IdentificationConfig()
     if args.payloads is not None:
         cfg.payloads_kg = args.payloads
@@ -117,6 +176,7 @@ def _cmd_sweep(args) -> int:
     if args.jobs < 1:
         print(f"drake-gh sweep: --jobs: must be >= 1, got {args.jobs}", file=sys.stderr)
         return 2
+    _check_out_dir(args)
     say = None if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
     try:
         out = run_sweep(args.scenario, args.vary, args.out, args.overrides, jobs=args.jobs,
@@ -134,8 +194,13 @@ def _cmd_sweep(args) -> int:
 
 
 def _cmd_replay(args) -> int:
+    from drake_gh.files import check_output_file
     from drake_gh.viz.replay import ReplayError, write_replay
 
+    if args.out is not None:
+        check_output_file(args.out)
+    elif Path(args.run_dir).is_dir():
+        check_output_file(Path(args.run_dir) / "replay.html", "RUN_DIR")
     try:
         out = write_replay(args.run_dir, args.out, fps=args.fps)
     except ReplayError as err:
@@ -147,64 +212,81 @@ def _cmd_replay(args) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
-        prog="drake-gh",
+        prog="drake-gh", formatter_class=_HelpFormatter,
         description="Greenhouse robot on Drake: MVSim-faithful skid-steer plant, "
                     "slope-torque feedforward and MPC/PI cascade.")
-    sub = parser.add_subparsers(dest="command", required=True)
-    run = sub.add_parser("run", help="simulate one scenario and write log, metrics and plot")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {version()}",
+                        help="print the version and exit")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    def command(name, text):
+        return sub.add_parser(name, help=text, description=text, formatter_class=_HelpFormatter)
+
+    run = command("run", "simulate one scenario and write log, metrics and plot")
     _add_scenario_args(run)
-    run.add_argument("--out", required=True, help="output folder (created)")
+    run.add_argument("--out", required=True, metavar="DIR",
+                     help="output folder (created; an earlier run's outputs there are replaced, "
+                          "and those this run does not write are removed)")
     run.add_argument("--no-plot", action="store_true", help="skip plot.png")
-    run.add_argument("--quiet", action="store_true", help="no progress lines")
+    _add_quiet(run)
     run.set_defaults(func=_cmd_run)
-    dia = sub.add_parser("diagram", help="export the wired Drake diagram (.dot, .svg, .png)")
+    dia = command("diagram", "export the wired Drake diagram (.dot, .svg, .png)")
     _add_scenario_args(dia)
-    dia.add_argument("--out", required=True, help="picture file: .svg, .png or .dot")
+    dia.add_argument("--out", required=True, metavar="FILE",
+                     help="picture file: .svg, .png or .dot (the .dot source is written beside)")
     dia.add_argument("--depth", type=int, default=2, help="sub-diagram depth to expand")
     dia.set_defaults(func=_cmd_diagram)
-    rep = sub.add_parser("reproduce", help="seed Table 4: Tests 1 and 2, payload 0/70, FF off/on")
-    rep.add_argument("--scenarios", default="scenarios", help="folder of the shipped scenarios")
-    rep.add_argument("--out", required=True, help="output folder")
-    rep.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                     help="override a key in every case")
-    rep.add_argument("--write-runs", action="store_true", help="also write each run's outputs")
-    rep.add_argument("--quiet", action="store_true")
+    rep = command("reproduce", "seed Table 4: Tests 1 and 2, payload 0/70, FF off/on")
+    rep.add_argument("--scenarios", metavar="DIR",
+                     help="folder holding test1_concrete.yaml and test2_sectors.yaml "
+                          "(default: the shipped scenarios)")
+    rep.add_argument("--out", required=True, metavar="DIR",
+                     help="output folder (table4.json, table4.md)")
+    _add_set(rep, "override a key in every case; repeatable")
+    rep.add_argument("--write-runs", action="store_true",
+                     help="also write each case's run outputs in DIR/<case>/")
+    _add_quiet(rep, "no progress lines")
     rep.set_defaults(func=_cmd_reproduce)
-    ide = sub.add_parser("identify", help="SPEC section 7 identification: K_m, tau_m, K_s(s, p) "
-                                          "and K_ff(s, p) as a gain-schedule file")
-    ide.add_argument("scenario", nargs="?", default="scenarios/test2_sectors.yaml",
-                     help="base scenario: vehicle, soils, estimator (default: %(default)s)")
-    ide.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                     help="override a key of the base scenario")
-    ide.add_argument("--out", required=True, help="output folder")
+    ide = command("identify", "SPEC section 7 identification: K_m, tau_m, K_s(s, p) "
+                              "and K_ff(s, p) as a gain-schedule file")
+    ide.add_argument("scenario", nargs="?", default=None,
+                     help="base scenario: vehicle, soils, estimator "
+                          f"(default: the shipped {DEFAULT_SCENARIO})")
+    _add_set(ide, "override a key of the base scenario; repeatable")
+    ide.add_argument("--out", required=True, metavar="DIR",
+                     help="output folder (identification.json, table.md, gains.yaml, "
+                          "identification.png)")
     ide.add_argument("--payloads", type=float, nargs="+", metavar="KG",
-                     help="payloads [kg] (default 0 70)")
+                     help="payloads [kg] (default: 0 70)")
     ide.add_argument("--grades", type=float, nargs="+", metavar="PCT",
-                     help="constant grades [%%] (default -4 -2 0 2 4)")
-    ide.add_argument("--torque-nm", type=float, help="held torque per wheel (default 10)")
-    ide.add_argument("--quiet", action="store_true")
+                     help="constant grades [%%] (default: -4 -2 0 2 4)")
+    ide.add_argument("--torque-nm", type=float, metavar="NM",
+                     help="held torque per wheel [N m] (default: 10)")
+    _add_quiet(ide)
     ide.set_defaults(func=_cmd_identify)
-    swp = sub.add_parser("sweep", help="run the Cartesian product of --vary lists of one "
-                                       "scenario; writes sweep.csv and sweep.json")
+    swp = command("sweep", "run the Cartesian product of --vary lists of one "
+                           "scenario; writes sweep.csv and sweep.json")
     _add_scenario_args(swp)
     swp.add_argument("--vary", action="append", required=True, metavar="KEY=V1,V2,...",
                      help="a key and its values, e.g. --vary robot.payload_kg=0,35,70; repeatable")
-    swp.add_argument("--out", required=True, help="output folder")
-    swp.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
+    swp.add_argument("--out", required=True, metavar="DIR",
+                     help="output folder (sweep.csv, sweep.json)")
+    swp.add_argument("--jobs", type=int, default=1, help="worker processes")
     swp.add_argument("--write-runs", action="store_true",
                      help="also write each case's run outputs in DIR/case_NNN/")
-    swp.add_argument("--quiet", action="store_true")
+    _add_quiet(swp)
     swp.set_defaults(func=_cmd_sweep)
-    rpl = sub.add_parser("replay", help="a run in 3D: Meshcat static HTML of the terrain, "
-                                        "the plants, the paths and the animated robot")
+    rpl = command("replay", "a run in 3D: Meshcat static HTML of the terrain, "
+                            "the plants, the paths and the animated robot")
     rpl.add_argument("run_dir", help="output folder of a run (scenario.yaml, log.csv)")
-    rpl.add_argument("--out", help="HTML file (default RUN_DIR/replay.html)")
+    rpl.add_argument("--out", metavar="FILE", help="HTML file (default: RUN_DIR/replay.html)")
     rpl.add_argument("--fps", type=float, default=20.0, help="animation frames per second")
     rpl.set_defaults(func=_cmd_replay)
     return parser
 
 
 def main(argv=None) -> int:
+    from drake_gh.files import DataPathError, OutputPathError
     from drake_gh.scenario import ScenarioError
 
     args = build_parser().parse_args(argv)
@@ -212,6 +294,9 @@ def main(argv=None) -> int:
         return args.func(args)
     except ScenarioError as err:
         print(str(err), file=sys.stderr)
+        return 2
+    except (OutputPathError, DataPathError) as err:
+        print(f"drake-gh {args.command}: {err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)

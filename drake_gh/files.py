@@ -1,8 +1,16 @@
-"""Files a run reads and writes: atomic writers and the log reader.
+"""Files a run reads and writes: atomic writers, the log reader, the output
+folder checks, and where the shipped data lives.
 
 Each file is written to a temporary name in its folder and renamed, so an
 interrupted run never leaves a half-written file behind and an earlier run's
 file stays intact until replaced.
+
+Shipped data: ``package://drake_gh/NAME`` (Drake's package-URL convention)
+names ``drake_gh/data/NAME`` inside the installed package, e.g. the seed's
+gain table ``package://drake_gh/gains/paper.yaml``.  The shipped scenarios are
+the repository's ``scenarios/`` beside the package in a source checkout or an
+editable install, and ``drake_gh/scenarios/`` inside an installed wheel
+(``setup.py`` maps the folder into the package).
 """
 
 import os
@@ -63,3 +71,147 @@ def read_log_csv(path) -> dict:
     return {n: data[:, i] for i, n in enumerate(names)}
 
 
+
+
+# --------------------------------------------------------------------------
+# Shipped data and data paths
+# --------------------------------------------------------------------------
+
+PACKAGE = "drake_gh"
+PACKAGE_URL = f"package://{PACKAGE}/"
+_PACKAGE_DIR = Path(__file__).resolve().parent
+
+
+class DataPathError(ValueError):
+    """A ``package://`` URL that names no shipped data."""
+
+
+def package_data_dir() -> Path:
+    """The folder ``package://drake_gh/...`` URLs point into."""
+    return _PACKAGE_DIR / "data"
+
+
+def resolve_data_path(path, base_dir) -> Path:
+    """A data file named in a scenario: absolute paths as they are,
+    ``package://drake_gh/REST`` as ``package_data_dir() / REST``, other
+    relative paths from ``base_dir``.  DataPathError for a package URL of
+    another package or without a file part."""
+    text = str(path)
+    if text.startswith("package://"):
+        package, _, rest = text[len("package://"):].partition("/")
+        if package != PACKAGE:
+            raise DataPathError(f"{text}: unknown package {package!r} "
+                                f"(only {PACKAGE_URL}... is shipped)")
+        if not rest.strip("/"):
+            raise DataPathError(f"{text}: names no file inside the package")
+        return package_data_dir() / rest
+    p = Path(text)
+    return p if p.is_absolute() else Path(base_dir) / p
+
+
+def shipped_scenarios_dir() -> Path:
+    """The folder of the shipped scenario files (``test2_sectors.yaml``, ...),
+    wherever the current folder is; DataPathError when the installation
+    carries none."""
+    candidates = (_PACKAGE_DIR / "scenarios", _PACKAGE_DIR.parent / "scenarios")
+    for d in candidates:
+        if (d / "test2_sectors.yaml").is_file():
+            return d
+    raise DataPathError("the shipped scenarios are not installed (looked in "
+                            + " and ".join(str(d) for d in candidates) + ")")
+
+
+# --------------------------------------------------------------------------
+# Output folders and files
+# --------------------------------------------------------------------------
+
+
+class OutputPathError(ValueError):
+    """An output path that cannot be written: one line naming the option."""
+
+    def __init__(self, option: str, path, message: str):
+        self.option = option
+        self.path = str(path)
+        self.message = message
+        super().__init__(f"{option}: {path}: {message}")
+
+
+def _existing_ancestor(path: Path, option: str) -> Path:
+    """The nearest existing folder above ``path`` (which does not exist)."""
+    for parent in path.absolute().parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise OutputPathError(option, path, f"cannot be created: {parent} is a file")
+            return parent
+    return Path("/")  # pragma: no cover - the root always exists
+
+
+def _check_writable(folder: Path, option: str, path) -> None:
+    """A file can be created in the existing ``folder`` (tried, then removed)."""
+    try:
+        fd, probe = tempfile.mkstemp(prefix=".drake_gh-write-check.", dir=folder)
+    except OSError as err:
+        why = err.strerror or type(err).__name__
+        where = "" if Path(folder) == Path(path) else f" in {folder}"
+        raise OutputPathError(option, path, f"cannot write{where} ({why})") from None
+    os.close(fd)
+    os.unlink(probe)
+
+
+def check_output_dir(path, option: str = "--out") -> Path:
+    """Checks that ``path`` is, or can be created as, a writable folder;
+    creates nothing.  OutputPathError otherwise."""
+    p = Path(path)
+    if str(path).strip() == "":
+        raise OutputPathError(option, path, "empty path")
+    if p.exists():
+        if not p.is_dir():
+            raise OutputPathError(option, path, "is an existing file, not a folder")
+        _check_writable(p, option, path)
+    else:
+        _check_writable(_existing_ancestor(p, option), option, path)
+    return p
+
+
+def check_output_file(path, option: str = "--out") -> Path:
+    """Checks that the file ``path`` can be written (replaced if it exists):
+    not a folder, and its folder exists or can be created and is writable;
+    creates nothing.  OutputPathError otherwise."""
+    p = Path(path)
+    if str(path).strip() == "":
+        raise OutputPathError(option, path, "empty path")
+    if p.is_dir():
+        raise OutputPathError(option, path, "is a folder, not a file")
+    parent = p.absolute().parent
+    if parent.exists():
+        if not parent.is_dir():
+            raise OutputPathError(option, path, f"cannot be created: {parent} is a file")
+        _check_writable(parent, option, path)
+    else:
+        _check_writable(_existing_ancestor(parent, option), option, path)
+    return p
+
+
+# Every file drake-gh writes into the output folder of a run
+# (``simulate.write_outputs``, ``drake-gh replay``).
+RUN_OUTPUT_NAMES = ("log.csv", "metrics.json", "scenario.yaml", "plot.png", "replay.html")
+
+
+def run_outputs_present(out_dir) -> list:
+    """The files of ``RUN_OUTPUT_NAMES`` that are in ``out_dir`` now."""
+    out = Path(out_dir)
+    return [out / n for n in RUN_OUTPUT_NAMES
+            if (out / n).is_file() and not (out / n).is_symlink()]
+
+
+def remove_stale_outputs(out_dir, written) -> list:
+    """Removes from ``out_dir`` the run outputs (``RUN_OUTPUT_NAMES``) that
+    are not among ``written`` (paths or names), left by an earlier run; other
+    files and symbolic links are left alone.  Returns the removed paths."""
+    keep = {Path(w).name for w in written}
+    removed = []
+    for f in run_outputs_present(out_dir):
+        if f.name not in keep:
+            f.unlink()
+            removed.append(f)
+    return removed

@@ -270,8 +270,8 @@ class FeedforwardConfig:
     """u_ff = K_ff(s, p) tau_slope added to the PI output."""
 
     enabled: bool = False
-    # Gain-schedule file (relative to the scenario file).
-    gains_file: str = "gains/paper.yaml"
+    # Gain-schedule file (relative to the scenario file; package://drake_gh/... is shipped data).
+    gains_file: str = "package://drake_gh/gains/paper.yaml"
     # >= 0: this K_ff on every soil instead of the file (1 = the ideal static
     # feedforward of a torque disturbance at the plant input).
     uniform_k_ff: float = -1.0
@@ -428,6 +428,15 @@ _fmt = fmt
 
 def validate(sc: Scenario, source: str) -> None:
     """Range and consistency checks; raises ScenarioError naming the key."""
+    from drake_gh.files import DataPathError
+
+    for key, path in (("terrain.elevation.image_path", sc.terrain.elevation.image_path),
+                      ("control.feedforward.gains_file", sc.control.feedforward.gains_file),
+                      ("control.limits.offline_log", sc.control.limits.offline_log)):
+        try:
+            resolve_path(sc, path)
+        except DataPathError as err:
+            raise ScenarioError(source, key, str(err)) from None
     r = sc.robot
     _in_range(r.payload_kg, 0, 75, source, "robot.payload_kg")
     for name in ("chassis_mass_kg", "wheel_mass_kg", "wheel_radius_m", "wheel_width_m",
@@ -620,8 +629,9 @@ def validate(sc: Scenario, source: str) -> None:
 
 
 def resolve_path(sc: Scenario, path: str) -> Path:
-    p = Path(path)
-    return p if p.is_absolute() else Path(sc.source_dir) / p
+    from drake_gh.files import resolve_data_path
+
+    return resolve_data_path(path, sc.source_dir)
 
 
 def load_scenario(path, overrides: typing.Sequence[str] = ()) -> Scenario:
@@ -635,7 +645,7 @@ def load_scenario(path, overrides: typing.Sequence[str] = ()) -> Scenario:
     try:
         raw = load_yaml_file(p)
     except ConfigError as err:
-        raise ScenarioError(source, err.key, err.message) from None
+        raise ScenarioError(err.source or source, err.key, err.message) from None
     return scenario_from_raw(raw, source, str(p.resolve().parent), overrides)
 
 

@@ -24,11 +24,16 @@ import typing
 
 
 class ConfigError(ValueError):
-    """A bad config value: the dotted key path and what is wrong with it."""
+    """A bad config value: the dotted key path and what is wrong with it.
 
-    def __init__(self, key: str, message: str):
+    ``source`` is the file at fault when it is not the one being loaded (a
+    ``base`` file of it); None otherwise.
+    """
+
+    def __init__(self, key: str, message: str, source=None):
         self.key = key
         self.message = message
+        self.source = None if source is None else str(source)
         super().__init__(f"{key}: {message}" if key else message)
 
 
@@ -117,9 +122,19 @@ def schema_fields(tp) -> list[str]:
     return [f.name for f in dataclasses.fields(tp)]
 
 
-def check_raw(value, tp, key: str = "") -> None:
+# A number as YAML 1.2 writes it.  PyYAML follows YAML 1.1, where a float needs
+# a dot, so ``1e-3`` and ``1e9`` reach the schema as strings.
+_NUMBER = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?")
+_NON_FINITE = re.compile(r"[-+]?\.?(nan|inf|infinity)", re.IGNORECASE)
+
+
+def check_raw(value, tp, key: str = ""):
     """Checks one raw YAML value against the schema type ``tp``; raises
-    ConfigError with the key path of the first unknown key or wrong type."""
+    ConfigError with the key path of the first unknown key or wrong type.
+
+    Returns the value, with numbers that PyYAML left as strings (``1e-3``)
+    turned into floats where the schema wants a float; mappings and lists are
+    changed in place."""
     if dataclasses.is_dataclass(tp):
         if not isinstance(value, dict):
             raise ConfigError(key or "(top level)", f"expected a mapping, got {show(value)}")
@@ -129,15 +144,21 @@ def check_raw(value, tp, key: str = "") -> None:
             sub = f"{key}.{k}" if key else str(k)
             if k not in names:
                 raise ConfigError(sub, "unknown key (expected one of: " + ", ".join(names) + ")")
-            check_raw(v, hints[k], sub)
-        return
+            value[k] = check_raw(v, hints[k], sub)
+        return value
     if typing.get_origin(tp) is list:
         if not isinstance(value, list):
             raise ConfigError(key, f"expected a list, got {show(value)}")
         (item_tp,) = typing.get_args(tp)
         for i, item in enumerate(value):
-            check_raw(item, item_tp, f"{key}[{i}]")
-        return
+            value[i] = check_raw(item, item_tp, f"{key}[{i}]")
+        return value
+    if tp is float and isinstance(value, str):
+        text = value.strip()
+        if _NUMBER.fullmatch(text):
+            value = float(text)
+        elif _NON_FINITE.fullmatch(text):
+            raise ConfigError(key, f"must be finite, got {text}")
     if tp is bool:
         ok = isinstance(value, bool)
     elif tp is int:
@@ -152,6 +173,7 @@ def check_raw(value, tp, key: str = "") -> None:
         ok = True
     if not ok:
         raise ConfigError(key, f"expected {_type_name(tp)}, got {show(value)}")
+    return value
 
 
 def to_raw(obj):
@@ -167,20 +189,46 @@ def to_raw(obj):
 # Overrides: --set dotted.key=value
 # --------------------------------------------------------------------------
 
-_INDEX = re.compile(r"^(\w+)\[(\d+)\]$")
+_PART = re.compile(r"^(\w+)((?:\[[^\[\]]*\])*)$")
+_BRACKETS = re.compile(r"\[([^\[\]]*)\]")
+
+
+class ListIndex:
+    """A list index of a --set key as written (``[1]``, or ``.1``); ``value``
+    is the index, or None when the text is not a whole number >= 0."""
+
+    def __init__(self, text: str):
+        self.text = text.strip()
+        self.value = int(self.text) if self.text.isdigit() else None
+
+    def __repr__(self) -> str:
+        return f"ListIndex({self.text!r})"
 
 
 def split_key(dotted: str) -> list:
+    """``a.b[1].c`` as ``['a', 'b', ListIndex('1'), 'c']`` (also ``a.b.1.c``)."""
     parts = []
     for p in dotted.split("."):
-        m = _INDEX.match(p)
+        m = _PART.match(p)
         if m:
-            parts += [m.group(1), int(m.group(2))]
+            parts.append(m.group(1))
+            parts += [ListIndex(t) for t in _BRACKETS.findall(m.group(2))]
         elif p.isdigit():
-            parts.append(int(p))
+            parts.append(ListIndex(p))
         else:
             parts.append(p)
     return parts
+
+
+def _prefix(parts) -> str:
+    """The dotted key of the first parts (``terrain.soils``)."""
+    out = ""
+    for p in parts:
+        if isinstance(p, ListIndex):
+            out += f"[{p.text}]"
+        else:
+            out += f".{p}" if out else str(p)
+    return out
 
 
 def parse_scalar(text: str):
@@ -206,14 +254,23 @@ def apply_override(raw: dict, assignment: str, root) -> None:
     node = raw
     for i, p in enumerate(parts):
         last = i == len(parts) - 1
-        if isinstance(p, int):
-            if not isinstance(node, list) or p >= len(node):
-                raise ConfigError(key, f"--set: no list item [{p}] here")
+        if isinstance(p, ListIndex):
+            where = _prefix(parts[:i])
+            if typing.get_origin(schema) is not list or not isinstance(node, list):
+                raise ConfigError(key, f"--set: {where} is not a list, [{p.text}] cannot index it")
+            n = len(node)
+            size = f"{where} has {n} item{'s' if n != 1 else ''}"
+            if p.value is None:
+                raise ConfigError(key, f"list index must be a whole number >= 0, got "
+                                       f"{p.text!r} ({size})")
+            if p.value >= n:
+                raise ConfigError(key, f"--set: no list item [{p.value}]: {size}"
+                                       + (f" (indices 0..{n - 1})" if n else ""))
             if last:
-                node[p] = parse_scalar(text)
-            else:
-                node = node[p]
-                schema = typing.get_args(schema)[0] if typing.get_origin(schema) is list else schema
+                node[p.value] = parse_scalar(text)
+                return
+            node = node[p.value]
+            schema = typing.get_args(schema)[0]
             continue
         if not dataclasses.is_dataclass(schema):
             raise ConfigError(key, f"--set: '{p}' is not inside a mapping")
@@ -236,19 +293,123 @@ def apply_override(raw: dict, assignment: str, root) -> None:
 # --------------------------------------------------------------------------
 
 
-def load_yaml_file(path) -> dict:
-    """The raw YAML data of a config file (a mapping); ConfigError (no key)
-    when the file is missing or is not valid YAML."""
-    from pathlib import Path
+BASE_KEY = "base"
 
-    from pydrake.common.yaml import yaml_load_file
 
-    p = Path(path)
+def _first_line(err: Exception) -> str:
+    text = str(err).strip()
+    return text.splitlines()[0] if text else type(err).__name__
+
+
+def _duplicate_keys(node, path: str = ""):
+    """The first key written twice in one mapping of a composed YAML document,
+    as (dotted key path, line of the second), or None."""
+    import yaml
+
+    if isinstance(node, yaml.MappingNode):
+        seen = set()
+        for k, v in node.value:
+            if k.tag == "tag:yaml.org,2002:merge":
+                continue
+            name = k.value if isinstance(k, yaml.ScalarNode) else None
+            sub = f"{path}.{name}" if path else str(name)
+            if name is not None:
+                if name in seen:
+                    return sub, k.start_mark.line + 1
+                seen.add(name)
+            found = _duplicate_keys(v, sub)
+            if found:
+                return found
+    elif isinstance(node, yaml.SequenceNode):
+        for i, v in enumerate(node.value):
+            found = _duplicate_keys(v, f"{path}[{i}]")
+            if found:
+                return found
+    return None
+
+
+def _read_one_file(p) -> dict:
+    """The raw data of one YAML file, read by pydrake's loader (its tags and
+    private ``_`` keys); ConfigError for a missing, unreadable, empty or
+    non-mapping file and for a key written twice in one mapping."""
+    import yaml
+
+    from pydrake.common.yaml import yaml_load_data
+
     if not p.is_file():
         raise ConfigError("", "no such scenario file")
     try:
-        raw = yaml_load_file(str(p))
-    except Exception as err:  # YAML syntax errors come from PyYAML
-        first = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
-        raise ConfigError("", f"not valid YAML: {first}") from None
-    return {} if raw is None else raw
+        text = p.read_text()
+    except (OSError, UnicodeDecodeError) as err:
+        raise ConfigError("", f"cannot read: {_first_line(err)}") from None
+    try:
+        node = yaml.compose(text, Loader=yaml.SafeLoader)
+    except yaml.YAMLError as err:
+        raise ConfigError("", f"not valid YAML: {_first_line(err)}") from None
+    if node is None:
+        raise ConfigError("", "empty scenario file")
+    dup = _duplicate_keys(node)
+    if dup:
+        raise ConfigError(dup[0], f"duplicate key (line {dup[1]})")
+    try:
+        raw = yaml_load_data(text)
+    except Exception as err:  # constructor errors of PyYAML
+        raise ConfigError("", f"not valid YAML: {_first_line(err)}") from None
+    if not isinstance(raw, dict):
+        raise ConfigError("(top level)", f"expected a mapping, got {show(raw)}")
+    return raw
+
+
+def deep_merge(base, own):
+    """``own`` over ``base``: mappings merged key by key, anything else
+    (lists, scalars) replaced.  Neither argument is changed."""
+    import copy
+
+    if isinstance(base, dict) and isinstance(own, dict):
+        out = copy.deepcopy(base)
+        for k, v in own.items():
+            out[k] = deep_merge(base[k], v) if k in base else copy.deepcopy(v)
+        return out
+    return copy.deepcopy(own)
+
+
+def load_yaml_file(path) -> dict:
+    """The raw YAML data of a config file (a mapping).
+
+    A top-level ``base: OTHER.yaml`` (relative to the file) names a file whose
+    data lies under this one's (:func:`deep_merge`); bases may chain.
+    ConfigError when a file is missing, empty or not valid YAML, has a key
+    twice in one mapping, or a base is missing or leads back to itself; its
+    ``source`` names the base file at fault, when it is not ``path``."""
+    from pathlib import Path
+
+    top = Path(path)
+    chain = []
+    layers = []
+    p = top
+    while True:
+        here = None if p == top else p
+        chain.append(p.resolve())
+        try:
+            raw = _read_one_file(p)
+        except ConfigError as err:
+            raise ConfigError(err.key, err.message, here) from None
+        base = raw.pop(BASE_KEY, None)
+        layers.append(raw)
+        if base is None:
+            break
+        if not isinstance(base, str) or not base.strip():
+            raise ConfigError(BASE_KEY, f"expected a file name, got {show(base)}", here)
+        nxt = Path(base)
+        if not nxt.is_absolute():
+            nxt = p.parent / nxt
+        if not nxt.is_file():
+            raise ConfigError(BASE_KEY, f"no such base file: {nxt}", here)
+        if nxt.resolve() in chain:
+            names = " -> ".join(str(c) for c in chain + [nxt.resolve()])
+            raise ConfigError(BASE_KEY, f"base files form a cycle: {names}", here)
+        p = nxt
+    raw = layers.pop()
+    while layers:
+        raw = deep_merge(raw, layers.pop())
+    return raw

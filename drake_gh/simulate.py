@@ -15,7 +15,8 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 
 from drake_gh.closed_loop import ClosedLoop, build_closed_loop
-from drake_gh.files import atomic_write, read_log_csv, write_log_csv, write_text
+from drake_gh.files import (atomic_write, read_log_csv, remove_stale_outputs, write_log_csv,
+                            write_text)
 from drake_gh.metrics import compute_metrics
 from drake_gh.plant.layout import ContactIndex, GroundIndex, StateIndex
 from drake_gh.plant.vehicle import WHEEL_NAMES
@@ -211,4 +212,5 @@ def write_outputs(result: RunResult, out_dir, plot: bool = True) -> list:
 
         atomic_write(out / "plot.png", lambda tmp: plot_run(result, tmp))
         files.append("plot.png")
+    remove_stale_outputs(out, files)  # an earlier run's plot.png, replay.html, ...
     return [out / f for f in files]

@@ -28,5 +28,5 @@ command:
   path: {kind: serpentine, length_m: 20.6, n_aisles: 3, turn_radius_m: 2.0, turn_speed_mps: 0.3}
 control:
   pi: {ref_filter_tau_s: 0.0}
-  feedforward: {enabled: false, gains_file: gains/paper.yaml}
+  feedforward: {enabled: false, gains_file: package://drake_gh/gains/paper.yaml}
   limits: {enabled: false}

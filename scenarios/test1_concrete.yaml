@@ -19,4 +19,4 @@ command:
   profile: {kind: step, t_step_s: 1.0, v_mps: 0.12}
   path: {kind: aisle, length_m: 18.0}
 control:
-  feedforward: {enabled: false, gains_file: gains/paper.yaml}
+  feedforward: {enabled: false, gains_file: package://drake_gh/gains/paper.yaml}

@@ -21,5 +21,5 @@ command:
   profile: {kind: step, t_step_s: 1.0, v_mps: 0.7}
   path: {kind: aisle, length_m: 18.5}
 control:
-  feedforward: {enabled: false, gains_file: gains/paper.yaml}
+  feedforward: {enabled: false, gains_file: package://drake_gh/gains/paper.yaml}
   limits: {enabled: false}

@@ -127,7 +127,7 @@ def test_anti_windup_bounds_the_recovery():
 
 
 def test_gain_schedule_interpolation_and_clamping():
-    gs = load_gain_schedule(ROOT / "scenarios" / "gains" / "paper.yaml")
+    gs = load_gain_schedule(ROOT / "drake_gh" / "data" / "gains" / "paper.yaml")
     assert gs.gain(2, 0.0) == pytest.approx(0.021)
     assert gs.gain(2, 35.0) == pytest.approx(0.036)                   # halfway 0.021 -> 0.051
     assert gs.gain(3, 70.0) == pytest.approx(0.015)

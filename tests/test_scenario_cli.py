@@ -198,7 +198,7 @@ def test_resolved_scenario_of_a_cascade_run_reproduces_it(tmp_path):
             "--no-plot", "--set", "control.feedforward.enabled=true"]
     assert main(args + ["--out", str(tmp_path / "a")]) == 0
     text = (tmp_path / "a" / "scenario.yaml").read_text()
-    assert str((SCENARIOS / "gains" / "paper.yaml").resolve()) in text
+    assert str((ROOT / "drake_gh" / "data" / "gains" / "paper.yaml").resolve()) in text
     assert main(["run", str(tmp_path / "a" / "scenario.yaml"), "--out", str(tmp_path / "b"),
                  "--quiet", "--no-plot"]) == 0
     from drake_gh.files import read_log_csv

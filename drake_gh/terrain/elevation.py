@@ -293,7 +293,8 @@ class ImageElevation(ElevationSource):
       it was); this class clamps the point onto the grid, i.e. extends the border values.
 
     Errors: a missing or unreadable file, an image with more than one channel, an image
-    smaller than 2 x 2 pixels or a uniform one raise :class:`ElevationImageError`; so do
+    smaller than 2 x 2 pixels or larger than :data:`MAX_IMAGE_PIXELS` (checked from the
+    file's header, before decoding) or a uniform one raise :class:`ElevationImageError`; so do
     ``resolution_m <= 0`` and ``max_z_m < min_z_m``. ``max_z_m == min_z_m`` gives flat
     ground at that height (MVSim refuses it).
 
@@ -473,8 +474,45 @@ class ImageElevation(ElevationSource):
         )
 
 
+#: Largest elevation image accepted [pixels]: the height grid, its list copy for the
+#: scalar path and the grade computation take about 60 bytes per pixel (1.5 GB here).
+MAX_IMAGE_PIXELS = 25_000_000
+
+_PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def _png_size(path: Path):
+    """(width, height) from a PNG file's IHDR chunk, read without decoding the image;
+    None when the file is not a PNG (other formats are sized by PIL's header read)."""
+    import struct
+    import zlib
+
+    with open(path, "rb") as f:
+        head = f.read(33)
+    if not head.startswith(_PNG_SIGNATURE):
+        return None
+    if len(head) < 33 or head[12:16] != b"IHDR":
+        raise ElevationImageError(f"{path}: cannot read image (PNG without an IHDR header)")
+    length, = struct.unpack(">I", head[8:12])
+    crc, = struct.unpack(">I", head[29:33])
+    if length != 13 or zlib.crc32(head[12:29]) != crc:
+        raise ElevationImageError(f"{path}: cannot read image (corrupt PNG IHDR header)")
+    return struct.unpack(">II", head[16:24])
+
+
+def _check_pixels(path: Path, width: int, height: int) -> None:
+    if width * height > MAX_IMAGE_PIXELS:
+        raise ElevationImageError(
+            f"{path}: image is {width}x{height} px ({width * height / 1e6:.0f} Mpx), more than "
+            f"the limit of {MAX_IMAGE_PIXELS / 1e6:.0f} Mpx for an elevation map"
+        )
+
+
 def _read_gray(path: Path) -> np.ndarray:
-    """Read a single-channel image as a float64 array (rows, cols) of its raw gray levels."""
+    """Read a single-channel image as a float64 array (rows, cols) of its raw gray levels.
+
+    The size is checked against :data:`MAX_IMAGE_PIXELS` from the file's header before
+    any pixel is decoded."""
     from PIL import Image, UnidentifiedImageError
 
     p = str(path)
@@ -483,7 +521,11 @@ def _read_gray(path: Path) -> np.ndarray:
     if not path.is_file():
         raise ElevationImageError(f"{p}: not a regular file")
     try:
+        size = _png_size(path)
+        if size is not None:
+            _check_pixels(path, *size)
         with Image.open(path) as im:
+            _check_pixels(path, *im.size)
             mode = im.mode
             if mode not in _SINGLE_CHANNEL_MODES:
                 bands = len(im.getbands())
@@ -495,6 +537,8 @@ def _read_gray(path: Path) -> np.ndarray:
             arr = np.array(im)
     except ElevationImageError:
         raise
+    except Image.DecompressionBombError as exc:  # a header PIL itself finds too large
+        raise ElevationImageError(f"{p}: image too large ({exc})") from None
     except (UnidentifiedImageError, OSError, SyntaxError, ValueError) as exc:
         msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise ElevationImageError(f"{p}: cannot read image ({msg})") from None

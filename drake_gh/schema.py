@@ -208,13 +208,13 @@ class ListIndex:
 def split_key(dotted: str) -> list:
     """``a.b[1].c`` as ``['a', 'b', ListIndex('1'), 'c']`` (also ``a.b.1.c``)."""
     parts = []
-    for p in dotted.split("."):
+    for p in re.split(r"\.(?![^\[]*\])", dotted):  # dots outside brackets
         m = _PART.match(p)
-        if m:
+        if p.isdigit():
+            parts.append(ListIndex(p))
+        elif m:
             parts.append(m.group(1))
             parts += [ListIndex(t) for t in _BRACKETS.findall(m.group(2))]
-        elif p.isdigit():
-            parts.append(ListIndex(p))
         else:
             parts.append(p)
     return parts
@@ -254,6 +254,8 @@ def apply_override(raw: dict, assignment: str, root) -> None:
     node = raw
     for i, p in enumerate(parts):
         last = i == len(parts) - 1
+        if typing.get_origin(schema) is list and not isinstance(p, ListIndex):
+            p = ListIndex(p)  # a.soils.x.mu: x stands where a list index must
         if isinstance(p, ListIndex):
             where = _prefix(parts[:i])
             if typing.get_origin(schema) is not list or not isinstance(node, list):

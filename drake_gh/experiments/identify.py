@@ -180,7 +180,7 @@ def identify(base: Scenario, cfg: IdentificationConfig | None = None, progress=N
 
 def gain_schedule_yaml(result: dict, source: str) -> str:
     """The identified K_ff as a gain-schedule file (the ``GainSchedule`` schema of
-    scenarios/gains/paper.yaml); the default soil's gain at the first payload is also
+    drake_gh/data/gains/paper.yaml); the default soil's gain at the first payload is also
     ``default_k_ff``."""
     from pydrake.common.yaml import yaml_dump_typed
 

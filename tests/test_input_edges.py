@@ -144,7 +144,8 @@ def test_out_folder_that_is_a_file_is_refused_before_running(tmp_path, capsys, m
     assert existing.read_text() == "mine"
     below = existing / "sub"
     line = cli_error(capsys, _argv(template, tmp_path) + ["--out", str(below)])
-    assert line == f"drake-gh {template[0]}: --out: {below}: cannot be created: {existing} is a file"
+    assert line == (f"drake-gh {template[0]}: --out: {below}: "
+                    f"cannot be created: {existing} is a file")
 
 
 @pytest.mark.parametrize("template, target, name", FILE_COMMANDS)
@@ -440,7 +441,8 @@ def test_constraints_is_test2_with_its_differences():
     sc = load_scenario(SCENARIOS / "constraints.yaml")
     expected = load_scenario(SCENARIOS / "test2_sectors.yaml", [
         "name=constraints",
-        "description=Seed Test 2 with adaptive MPC limits (traction below F_rmax with a 10 % margin)",
+        "description=Seed Test 2 with adaptive MPC limits "
+        "(traction below F_rmax with a 10 % margin)",
         "control.limits.enabled=true", "control.limits.mode=offline",
         "control.limits.safety_factor=0.9"])
     assert dump_scenario(sc) == dump_scenario(expected)

@@ -37,6 +37,7 @@ from drake_gh.control.pi import PiConfig
 from drake_gh.control.profile import ProfileConfig
 from drake_gh.control.torque_profile import TorqueBreakpoint
 from drake_gh.estimation.slope_torque import EstimatorConfig
+from drake_gh.files import DataPathError, resolve_data_path
 from drake_gh.plant.imu import ImuConfig
 from drake_gh.plant.vehicle import RobotConfig
 from drake_gh.schema import (
@@ -197,22 +198,27 @@ def _check_serpentine(sc: Scenario) -> None:
 
 
 def _file_fields(sc: Scenario):
-    """(config, field name) of every file path a scenario names."""
-    return [(sc.terrain.elevation, "image_path"), (sc.control.feedforward, "gains_file"),
-            (sc.control.limits, "offline_log")]
+    """(key, config, field name) of every file path a scenario names."""
+    return [("terrain.elevation.image_path", sc.terrain.elevation, "image_path"),
+            ("control.feedforward.gains_file", sc.control.feedforward, "gains_file"),
+            ("control.limits.offline_log", sc.control.limits, "offline_log")]
 
 
 def resolve_path(path: str, base_dir) -> str:
-    """A path as written in a scenario, made absolute (relative: from base_dir)."""
+    """A path as written in a scenario, made absolute: relative paths from
+    ``base_dir``, ``package://drake_gh/...`` into the shipped data
+    (``drake_gh.files.resolve_data_path``)."""
     if not path:
         return path
-    p = Path(path)
-    return str((p if p.is_absolute() else Path(base_dir) / p).resolve())
+    return str(resolve_data_path(path, base_dir).resolve())
 
 
 def _absolute_paths(sc: Scenario, base_dir) -> None:
-    for cfg, name in _file_fields(sc):
-        setattr(cfg, name, resolve_path(getattr(cfg, name), base_dir))
+    for key, cfg, name in _file_fields(sc):
+        try:
+            setattr(cfg, name, resolve_path(getattr(cfg, name), base_dir))
+        except DataPathError as err:
+            raise ConfigError(key, str(err)) from None
 
 
 # --------------------------------------------------------------------------
@@ -231,7 +237,7 @@ def load_scenario(path, overrides: typing.Sequence[str] = ()) -> Scenario:
     try:
         raw = load_yaml_file(p)
     except ConfigError as err:
-        raise ScenarioError(source, err.key, err.message) from None
+        raise ScenarioError(err.source or source, err.key, err.message) from None
     return scenario_from_raw(raw, source, str(p.resolve().parent), overrides)
 
 
@@ -250,7 +256,10 @@ def scenario_from_raw(raw: dict, source: str, source_dir: str = ".",
         sc = yaml_load_typed(schema=Scenario, data=yaml_dump(raw) if raw else "{}")
     except Exception as err:  # should not happen after check_raw
         raise ScenarioError(source, "", f"cannot load: {str(err).splitlines()[0]}") from None
-    _absolute_paths(sc, source_dir)
+    try:
+        _absolute_paths(sc, source_dir)
+    except ConfigError as err:
+        raise ScenarioError(source, err.key, err.message) from None
     validate(sc, source)
     return sc
 

@@ -15,7 +15,7 @@ from pydrake.systems.analysis import Simulator
 
 from drake_gh.closed_loop import ClosedLoop, build_closed_loop
 from drake_gh.control.limits import with_offline_peaks
-from drake_gh.files import atomic_write, write_log_csv, write_text
+from drake_gh.files import atomic_write, remove_stale_outputs, write_log_csv, write_text
 from drake_gh.metrics import compute_metrics
 from drake_gh.run_log import collect_log
 from drake_gh.scenario import Scenario, dump_scenario
@@ -115,4 +115,5 @@ def write_outputs(result: RunResult, out_dir, plot: bool = True) -> list:
 
         atomic_write(out / "plot.png", lambda tmp: plot_run(result, tmp))
         files.append("plot.png")
+    remove_stale_outputs(out, files)  # an earlier run's plot.png, replay.html, ...
     return [out / f for f in files]

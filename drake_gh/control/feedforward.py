@@ -1,7 +1,7 @@
 """GainScheduledFeedforward: u_ff = K_ff(s, p) tau_slope (SPEC section 5).
 
-K_ff comes from a gain-schedule YAML file (``scenarios/gains/paper.yaml``
-is the seed's Table 3),
+K_ff comes from a gain-schedule YAML file (``package://drake_gh/gains/paper.yaml``,
+shipped with the package, is the seed's Table 3),
 linear in the payload p between the file's breakpoints and clamped outside
 them.  The soil s is the sector the estimator saw under the robot.  An
 optional first-order filter (time constant ``filter_tau_s``) smooths u_ff.
@@ -25,8 +25,8 @@ class FeedforwardConfig:
     """u_ff = K_ff(s, p) tau_slope added to the PI output."""
 
     enabled: bool = False
-    # Gain-schedule file (relative to the scenario file).
-    gains_file: str = "gains/paper.yaml"
+    # Gain-schedule file (relative to the scenario file; package://drake_gh/... is shipped data).
+    gains_file: str = "package://drake_gh/gains/paper.yaml"
     # >= 0: this K_ff on every soil instead of the file (1 = the ideal static
     # feedforward of a torque disturbance at the plant input).
     uniform_k_ff: float = -1.0

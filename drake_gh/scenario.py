@@ -24,6 +24,7 @@ from pathlib import Path
 
 from pydrake.common.yaml import yaml_dump, yaml_dump_typed, yaml_load_typed
 
+from drake_gh.control.mpc.config import MpcConfig
 from drake_gh.schema import ConfigError, apply_override, check_raw, fmt, in_range, load_yaml_file
 
 
@@ -279,53 +280,6 @@ class FeedforwardConfig:
 
 
 @dataclass
-class MpcConfig:
-    """Outer-loop MPC (seed Table 2, SPEC section 5; see control/mpc.py)."""
-
-    period_s: float = 0.01
-    horizon: int = 5
-    q_diag: list[float] = field(default_factory=lambda: [50.0, 50.0, 50.0])  # e_x, e_y, e_th
-    r_diag: list[float] = field(default_factory=lambda: [0.5, 1.0])  # dv, dw
-    v_max_mps: float = 0.75
-    a_max_mps2: float = 2.0
-    omega_max_radps: float = 1.5
-    domega_max_radps2: float = 3.2
-    row_clearance_m: float = 0.5
-    solver: str = "osqp"  # or "clarabel"
-    # "lqr": Riccati cost-to-go as the weight of e_N; "none": Q (see the module doc).
-    terminal_cost: str = "lqr"
-    # The Riccati weight is tabulated on this speed grid (and per path curvature).
-    terminal_speed_step_mps: float = 0.025
-    # Below this reference speed the lateral error is not controllable: e_N gets Q.
-    terminal_min_speed_mps: float = 0.05
-    # Row clearance, checked at the horizon steps below and at these times after
-    # the horizon's end, the last inputs held (empty: no look-ahead).
-    clearance_lookahead_s: list[float] = field(default_factory=lambda: [0.1, 0.25, 0.5, 1.0])
-    # Horizon steps k (1..N) whose predicted positions carry clearance rows
-    # (empty: the last, N).
-    clearance_steps: list[int] = field(default_factory=list)
-    # Only clearance rows within this distance [m] of their bound at the initial
-    # guess go to the solver (rows the solution then violates are added and the
-    # problem solved again, so the result is the same); inf: all rows.
-    clearance_screen_m: float = 0.1
-    # OSQP tolerances and iteration settings (see bench/mpc_bench.py).
-    eps_abs: float = 1e-5
-    eps_rel: float = 1e-5
-    osqp_rho: float = 0.1
-    osqp_scaling: int = 0
-    osqp_check_termination: int = 5
-    osqp_max_iter: int = 500
-    # OSQP gets the previous solution, shifted by one step, as initial guess.
-    warm_start: bool = True
-    # When OSQP fails, the same program is solved with Clarabel before falling
-    # back, and the next periods go to Clarabel directly.
-    rescue_with_clarabel: bool = True
-    rescue_hold_steps: int = 25
-    # Search window of the path projection around the last arc length.
-    projection_window_m: float = 1.0
-
-
-@dataclass
 class SectorPeak:
     soil: int = 0
     f_long_max_n: float = 0.0
@@ -402,7 +356,6 @@ PROFILE_KINDS = ("step", "benchmark", "piecewise")
 PATH_KINDS = ("aisle", "serpentine")
 ERROR_UNITS = ("rad_per_s", "m_per_s")
 LIMIT_MODES = ("offline", "online")
-SOLVERS = ("osqp", "clarabel")
 SPEED_SOURCES = ("measured", "reference")
 
 
@@ -595,13 +548,10 @@ def validate(sc: Scenario, source: str) -> None:
     m = sc.control.mpc
     _require(m.period_s >= sc.physics_period_s, source, "control.mpc.period_s",
              f"must be >= physics_period_s ({_fmt(sc.physics_period_s)}), got {_fmt(m.period_s)}")
-    from drake_gh.control.mpc import checked_mpc_config
-
     try:
-        checked_mpc_config(m)
-    except ValueError as err:
-        key, _, why = str(err).partition(": ")
-        raise ScenarioError(source, f"control.{key}", why) from None
+        sc.control.mpc.check("control.mpc")
+    except ConfigError as err:
+        raise ScenarioError(source, err.key, err.message) from None
     lim = sc.control.limits
     _require(lim.mode in LIMIT_MODES, source, "control.limits.mode",
              f"must be one of {', '.join(LIMIT_MODES)}, got {lim.mode!r}")

@@ -17,7 +17,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
-from drake_gh.control.mpc import checked_mpc_config, MpcConfig, MpcInfoIndex, PathMpc, kinematic_closed_loop
+from drake_gh.control.mpc import MpcConfig, MpcInfoIndex, PathMpc, kinematic_closed_loop
 from drake_gh.control.reference import (
     ReferenceTrajectory,
     StepProfile,
@@ -33,6 +33,7 @@ from drake_gh.control.twist import (
     wheel_speeds_to_twist,
 )
 from drake_gh.plant.layout import StateIndex
+from drake_gh.schema import ConfigError
 from drake_gh.terrain import Greenhouse
 
 DT = 0.01
@@ -120,15 +121,15 @@ def test_ports_and_no_direct_feedthrough():
     assert not mpc.HasAnyDirectFeedthrough()
 
 
-def test_config_validation():
-    with pytest.raises(ValueError):
-        checked_mpc_config(MpcConfig(horizon=0))
-    with pytest.raises(ValueError):
-        checked_mpc_config(MpcConfig(solver="mosek"))
-    with pytest.raises(ValueError):
-        checked_mpc_config(MpcConfig(r_diag=[0.5, 0.0]))
-    with pytest.raises(ValueError):
-        checked_mpc_config(MpcConfig(period_s=-0.01))
+def test_a_bad_config_is_refused_by_the_system():
+    # The check of MpcConfig (tests/test_mpc_config.py) runs when the system is built.
+    for cfg, key in ((MpcConfig(horizon=0), "control.mpc.horizon"),
+                     (MpcConfig(solver="mosek"), "control.mpc.solver"),
+                     (MpcConfig(r_diag=[0.5, 0.0]), "control.mpc.r_diag[1]"),
+                     (MpcConfig(period_s=-0.01), "control.mpc.period_s")):
+        with pytest.raises(ConfigError) as err:
+            PathMpc(cfg, _straight())
+        assert err.value.key == key
 
 
 def test_a_zero_error_keeps_the_reference_command():
@@ -348,12 +349,12 @@ def test_error_model_is_the_linearised_path_frame_kinematics():
                               - rates(np.zeros(3), (v_r, w_r) - eps * np.eye(2)[i])) / (2 * eps)
                              for i in range(2)])
     mpc = PathMpc(MpcConfig(), _straight(0.5))
-    a = mpc._a_matrix(v_r, w_r, kappa)
-    b = mpc._b_matrix(kappa)
+    a = mpc.model.a_matrix(v_r, w_r, kappa)
+    b = mpc.model.b_matrix(kappa)
     assert (a - np.eye(3)) / DT == pytest.approx(jac_e, abs=1e-6)
     assert b / DT == pytest.approx(jac_u, abs=1e-6)
     # On a straight segment the error does not couple e_x into e_y.
-    assert mpc._a_matrix(v_r, 0.0)[1, 0] == 0.0
+    assert mpc.model.a_matrix(v_r, 0.0)[1, 0] == 0.0
 
 
 def test_drives_on_from_rest_beside_a_u_turn():

@@ -116,7 +116,6 @@ class MpcConfig:
     # Search window of the path projection around the last arc length.
     projection_window_m: float = 1.0
 
-
     def check(self, path: str = "control.mpc") -> None:
         """Raises ConfigError(``<path>.<field>``, message) for the first bad field."""
         def key(name: str) -> str:
@@ -142,22 +141,20 @@ class MpcConfig:
         require(isinstance(ts, (list, tuple)) and len(ts) <= MAX_LOOKAHEAD_POINTS,
                 key("clearance_lookahead_s"),
                 f"must be at most {MAX_LOOKAHEAD_POINTS} times, got {_count(ts)}")
-        last = 0.0
         for i, t in enumerate(ts):
             k = key(f"clearance_lookahead_s[{i}]")
             _number(t, k)
-            require(t > last, k, f"must be increasing times > 0, got {fmt(t)} after {fmt(last)}")
-            require(t <= MAX_LOOKAHEAD_S, k, f"must be <= {fmt(MAX_LOOKAHEAD_S)}, got {fmt(t)}")
-            last = t
+            in_range(t, 0, MAX_LOOKAHEAD_S, k, lo_open=True)
+            require(i == 0 or t > ts[i - 1], k,
+                    f"times must increase, got {fmt(t)} after {fmt(ts[i - 1])}")
         ks = self.clearance_steps
         require(isinstance(ks, (list, tuple)), key("clearance_steps"),
                 f"must be a list of steps, got {_show(ks)}")
-        last = 0
-        for i, k_step in enumerate(ks):
+        for i, step in enumerate(ks):
             k = key(f"clearance_steps[{i}]")
-            _integer(k_step, 1, self.horizon, k)
-            require(k_step > last, k, f"must be increasing steps, got {fmt(k_step)} after {fmt(last)}")
-            last = k_step
+            _integer(step, 1, self.horizon, k)
+            require(i == 0 or step > ks[i - 1], k,
+                    f"steps must increase, got {fmt(step)} after {fmt(ks[i - 1])}")
         _positive(self.clearance_screen_m, key("clearance_screen_m"))
         for name in ("eps_abs", "eps_rel", "osqp_rho"):
             _positive(getattr(self, name), key(name))

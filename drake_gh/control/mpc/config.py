@@ -16,7 +16,7 @@ import math
 import numbers
 from dataclasses import dataclass, field
 
-from drake_gh.schema import fmt, in_range, one_of, require
+from drake_gh.schema import fmt, in_range, non_negative, one_of, positive, require
 
 SOLVERS = ("osqp", "clarabel")
 TERMINAL_COSTS = ("lqr", "none")
@@ -28,6 +28,14 @@ MAX_PERIOD_S = 1.0
 MAX_OSQP_ITER = 10000
 MAX_OSQP_SCALING = 100
 MAX_RESCUE_HOLD_STEPS = 100000
+
+# Real-valued fields (finite), and those of them that must be > 0.
+_REALS = ("period_s", "v_max_mps", "a_max_mps2", "omega_max_radps", "domega_max_radps2",
+          "row_clearance_m", "terminal_speed_step_mps", "terminal_min_speed_mps",
+          "clearance_screen_m", "eps_abs", "eps_rel", "osqp_rho", "projection_window_m")
+_POSITIVE = ("v_max_mps", "a_max_mps2", "omega_max_radps", "domega_max_radps2",
+             "terminal_speed_step_mps", "clearance_screen_m", "eps_abs", "eps_rel", "osqp_rho",
+             "projection_window_m")
 
 
 def _is_number(value) -> bool:
@@ -121,22 +129,24 @@ class MpcConfig:
         def key(name: str) -> str:
             return f"{path}.{name}"
 
-        _number(self.period_s, key("period_s"))
+        for name in _REALS:
+            _number(getattr(self, name), key(name))
         in_range(self.period_s, 0, MAX_PERIOD_S, key("period_s"), lo_open=True)
+        positive(self, _POSITIVE, path)
+        non_negative(self, ("row_clearance_m", "terminal_min_speed_mps"), path)
         _integer(self.horizon, 1, MAX_HORIZON, key("horizon"))
+        _integer(self.osqp_scaling, 0, MAX_OSQP_SCALING, key("osqp_scaling"))
+        _integer(self.osqp_check_termination, 1, MAX_OSQP_ITER, key("osqp_check_termination"))
+        _integer(self.osqp_max_iter, 1, MAX_OSQP_ITER, key("osqp_max_iter"))
+        _integer(self.rescue_hold_steps, 0, MAX_RESCUE_HOLD_STEPS, key("rescue_hold_steps"))
+        one_of(self.solver, SOLVERS, key("solver"))
+        one_of(self.terminal_cost, TERMINAL_COSTS, key("terminal_cost"))
         _values(self.q_diag, 3, key("q_diag"))
         for i, q in enumerate(self.q_diag):
             _non_negative(q, key(f"q_diag[{i}]"))
         _values(self.r_diag, 2, key("r_diag"))
         for i, r in enumerate(self.r_diag):
             _positive(r, key(f"r_diag[{i}]"))
-        for name in ("v_max_mps", "a_max_mps2", "omega_max_radps", "domega_max_radps2"):
-            _positive(getattr(self, name), key(name))
-        _non_negative(self.row_clearance_m, key("row_clearance_m"))
-        one_of(self.solver, SOLVERS, key("solver"))
-        one_of(self.terminal_cost, TERMINAL_COSTS, key("terminal_cost"))
-        _positive(self.terminal_speed_step_mps, key("terminal_speed_step_mps"))
-        _non_negative(self.terminal_min_speed_mps, key("terminal_min_speed_mps"))
         ts = self.clearance_lookahead_s
         require(isinstance(ts, (list, tuple)) and len(ts) <= MAX_LOOKAHEAD_POINTS,
                 key("clearance_lookahead_s"),
@@ -155,14 +165,6 @@ class MpcConfig:
             _integer(step, 1, self.horizon, k)
             require(i == 0 or step > ks[i - 1], k,
                     f"steps must increase, got {fmt(step)} after {fmt(ks[i - 1])}")
-        _positive(self.clearance_screen_m, key("clearance_screen_m"))
-        for name in ("eps_abs", "eps_rel", "osqp_rho"):
-            _positive(getattr(self, name), key(name))
-        _integer(self.osqp_scaling, 0, MAX_OSQP_SCALING, key("osqp_scaling"))
-        _integer(self.osqp_check_termination, 1, MAX_OSQP_ITER, key("osqp_check_termination"))
-        _integer(self.osqp_max_iter, 1, MAX_OSQP_ITER, key("osqp_max_iter"))
-        _integer(self.rescue_hold_steps, 0, MAX_RESCUE_HOLD_STEPS, key("rescue_hold_steps"))
-        _positive(self.projection_window_m, key("projection_window_m"))
 
     @classmethod
     def checked_copy(cls, config, path: str = "control.mpc") -> "MpcConfig":

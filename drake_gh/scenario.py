@@ -31,7 +31,7 @@ from pydrake.common.yaml import yaml_dump, yaml_dump_typed, yaml_load_typed
 from drake_gh import constants
 from drake_gh.control.feedforward import FeedforwardConfig
 from drake_gh.control.limits import LimitsConfig
-from drake_gh.control.mpc import MpcConfig
+from drake_gh.control.mpc.config import MpcConfig
 from drake_gh.control.path import PathConfig
 from drake_gh.control.pi import PiConfig
 from drake_gh.control.profile import ProfileConfig

@@ -215,32 +215,86 @@ def table_markdown(result: dict) -> str:
 
 
 def plot_identification(result: dict, path) -> None:
+    """(a) the torque steps, one line per payload, with the 63 % point that gives
+    tau_m; (b) the steady wheel speed against the estimator's tau_slope on each
+    grade: colour and marker tell the soil, the line style and the marker's fill
+    the payload, and each soil's legend entry gives its K_ff at every payload."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.colors import to_rgb
+    from matplotlib.lines import Line2D
 
-    fig, (ax_s, ax_k) = plt.subplots(1, 2, figsize=(12, 4.5), constrained_layout=True)
-    for m in result["motor"]:
+    from drake_gh.viz.plots import soil_colour
+
+    cfg = result["config"]
+    payloads = list(cfg["payloads_kg"])
+    styles = ["-", "--", "-.", ":"]
+    fills = ["full", "none", "left", "bottom"]
+    pay_style = {p: (styles[i % 4], fills[i % 4]) for i, p in enumerate(payloads)}
+    pay_colour = ["#1d3557", "#e63946", "#2a9d8f", "#f4a261"]
+    markers = ["o", "s", "^", "D", "v", "P", "X", "*"]
+
+    fig, (ax_s, ax_k, ax_l) = plt.subplots(1, 3, figsize=(14.5, 5.0), layout="constrained",
+                                           width_ratios=[1.0, 1.0, 0.5])
+    t_step = float(cfg["settle_s"])
+    ta, tb = cfg["step_torque_nm"]
+    for i, m in enumerate(result["motor"]):
         t = np.array(m["t"])
-        ax_s.plot(t, m["w"], label=f"payload {m['payload_kg']:g} kg: K_m {m['K_m']:.3f}, "
-                                   f"τ_m {m['tau_m_s']:.2f} s")
-    ax_s.set_xlabel("t [s]")
-    ax_s.set_ylabel("wheel speed [rad/s]")
-    ax_s.set_title("(a) torque step on flat ground")
-    ax_s.legend(fontsize=8)
+        colour = pay_colour[i % len(pay_colour)]
+        ls = pay_style.get(m["payload_kg"], ("-", "full"))[0]
+        ax_s.plot(t, m["w"], ls, color=colour, lw=1.6,
+                  label=f"payload {m['payload_kg']:g} kg: K_m {m['K_m']:.3f} rad/s per N m, "
+                        f"τ_m {m['tau_m_s']:.2f} s")
+        w63 = m["w_a_radps"] + (1.0 - math.exp(-1.0)) * (m["w_b_radps"] - m["w_a_radps"])
+        ax_s.plot(t_step + m["tau_m_s"], w63, "o", color=colour, ms=6, mfc="white", mew=1.5)
+    ax_s.axvline(t_step, color="#666", lw=0.8, ls=":", label="torque step")
+    ax_s.plot([], [], "o", color="#444", mfc="white", mew=1.5, label="63 % of the step (t = step + τ_m)")
+    ax_s.set_xlabel("time t [s]")
+    ax_s.set_ylabel("wheel speed, mean of the four [rad/s]")
+    ax_s.set_title(f"(a) torque step {ta:g} → {tb:g} N m per wheel at t = {t_step:g} s, "
+                   f"flat {cfg['step_soil']} (soil {result['motor'][0]['soil']})", fontsize=10)
+    ax_s.legend(fontsize=8, loc="lower right")
     ax_s.grid(alpha=0.3)
+
+    soils = []
     for r in result["gains"]:
-        x = np.array([p["tau_slope_nm"] for p in r["points"]])
-        y = np.array([p["w_ss_radps"] for p in r["points"]])
-        (line,) = ax_k.plot(x, y, "o", ms=4)
-        xx = np.linspace(x.min(), x.max(), 2)
-        ax_k.plot(xx, r["K_s"] * xx + r["intercept_radps"], "-", color=line.get_color(), lw=1,
-                  label=f"s={r['soil']} {r['name']}, {r['payload_kg']:g} kg: K_ff {r['K_ff']:.2f}")
+        if (r["soil"], r["name"]) not in soils:
+            soils.append((r["soil"], r["name"]))
+    soil_handles = []
+    for j, (sid, name) in enumerate(soils):
+        face = soil_colour(sid)
+        edge = tuple(0.55 * c for c in to_rgb(face))
+        marker = markers[j % len(markers)]
+        ms = max(4.0, 9.0 - 1.3 * j)  # later soils smaller: coinciding points stay visible
+        k_ff = []
+        for r in (g for g in result["gains"] if g["soil"] == sid):
+            ls, fill = pay_style[r["payload_kg"]]
+            x = np.array([p["tau_slope_nm"] for p in r["points"]])
+            y = np.array([p["w_ss_radps"] for p in r["points"]])
+            xx = np.linspace(x.min(), x.max(), 2)
+            ax_k.plot(xx, r["K_s"] * xx + r["intercept_radps"], ls, color=edge, lw=1.2, zorder=2)
+            ax_k.plot(x, y, marker, ls="none", ms=ms, mfc=face, mec=edge, mew=1.3,
+                      fillstyle=fill, zorder=3 + j)
+            k_ff.append(f"{r['K_ff']:.2f}")
+        soil_handles.append(Line2D([], [], marker=marker, ls="none", ms=ms, mfc=face, mec=edge,
+                                   mew=1.3, label=f"s={sid} {name}: K_ff {' / '.join(k_ff)}"))
+    pay_handles = [Line2D([], [], ls=pay_style[p][0], marker="o", fillstyle=pay_style[p][1],
+                          color="#444", mfc="#999", ms=6, label=f"payload {p:g} kg")
+                   for p in payloads]
     ax_k.set_xlabel("estimator's τ_slope at steady state [N m]")
-    ax_k.set_ylabel("steady wheel speed [rad/s]")
-    ax_k.set_title("(b) constant grades at constant torque")
-    ax_k.legend(fontsize=7)
+    ax_k.set_ylabel("steady wheel speed ω_ss [rad/s]")
+    ax_k.set_title(f"(b) constant grades ({', '.join(f'{g:g}' for g in cfg['grades_pct'])} %) "
+                   f"at {cfg['torque_nm']:g} N m per wheel", fontsize=10)
+    ax_l.axis("off")
+    leg = ax_l.legend(handles=soil_handles, loc="upper left", fontsize=8, borderaxespad=0.0,
+                      title=f"(b) soil: colour, marker\nK_ff at {' / '.join(f'{p:g}' for p in payloads)} kg",
+                      title_fontsize=8, alignment="left")
+    ax_l.add_artist(leg)
+    ax_l.legend(handles=pay_handles, loc="center left", fontsize=8, borderaxespad=0.0,
+                title="(b) payload: line, marker fill", title_fontsize=8, handlelength=3.0,
+                alignment="left")
     ax_k.grid(alpha=0.3)
     fig.savefig(path, format="png", dpi=110)
     plt.close(fig)

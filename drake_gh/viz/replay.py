@@ -1,34 +1,237 @@
 """A run replayed in 3D: ``drake-gh replay RUN_DIR`` writes ``RUN_DIR/replay.html``.
 
 Reads the run's ``scenario.yaml`` and ``log.csv`` (nothing is simulated
-again) and builds a Meshcat scene: the terrain of the run as a mesh coloured
-by soil, the crop plants, the reference path (MPC runs) and the robot's
-track, and the robot itself (body and wheels) animated along the log at its
-pose, on the terrain, pitched and rolled like the wheel plane.  The file is
-Meshcat's self-contained static HTML: open it in a browser, play the
-animation from the controls panel.
+again) and builds a Meshcat scene: the terrain of the region the robot and
+the reference path use as a mesh coloured by soil (the palette of the run
+figure), the crop plants, the reference path (MPC runs, a dashed band) on
+top of the robot's track (a solid band), and the robot itself (body, a
+white nose at its front, four wheels) at its start pose, animated along the
+log on the terrain, pitched and rolled like the wheel plane.  The camera
+looks down on that region from its long side so that it fills a 16:10
+window, and a legend (soils, plants, paths, robot) is laid over the scene.
+The file is Meshcat's self-contained static HTML: open it in a browser, play
+the animation from the controls panel (Animations, play).
+
+A run folder that cannot be replayed gives :class:`ReplayError`, one line
+naming the file and the column or option, before anything is written.
 """
 
 from __future__ import annotations
 
+import html
+import json
 import logging
 import math
+import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from matplotlib.colors import to_rgb
 
+from drake_gh.files import read_log_csv
 from drake_gh.plant.vehicle import vehicle_params
 from drake_gh.scenario import load_scenario
-from drake_gh.files import read_log_csv
 from drake_gh.terrain.ground import build_ground
-from drake_gh.viz.plots import SOIL_COLOURS
+from drake_gh.viz.plots import (
+    PLANT_COLOUR,
+    REFERENCE_COLOUR,
+    ROBOT_COLOUR,
+    TRACK_COLOUR,
+    map_region,
+    soil_colour,
+    soil_names,
+)
 
-__all__ = ["ReplayError", "write_replay"]
+__all__ = ["ReplayError", "write_replay", "CameraView", "fit_camera", "fit_view", "ground_in_frame", "MAX_FPS", "MAX_FRAMES"]
+
+MAX_FPS = 60.0
+MAX_FRAMES = 20000  # animation frames; a longer run is animated at a lower frame rate
+LOG_COLUMNS_NEEDED = ("t", "x", "y", "theta", "pitch", "roll")
+VIEW_ASPECT = 1.6            # the window the camera is fitted to (width / height)
+VIEW_FOV_DEG = 35.0          # vertical field of view of the camera
+VIEW_ELEVATION_DEG = 68.0    # camera above the horizon, seen from the region's centre
+BACKGROUND_COLOUR = "#20242e"
+VIEW_FILL = 0.96             # the region's corners within this share of the half-frame
 
 
 class ReplayError(ValueError):
     """A run folder that cannot be replayed (one line naming the file)."""
+
+
+# --------------------------------------------------------------------------
+# The log, checked
+
+
+def _check_log_text(log_file: Path) -> None:
+    """A text CSV whose rows all have the header's number of fields."""
+    data = log_file.read_bytes()
+    if b"\0" in data:
+        raise ReplayError(f"{log_file}: binary data (a NUL byte at offset {data.index(0)}), "
+                          "not the CSV log of a run")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise ReplayError(f"{log_file}: not UTF-8 text (byte {err.start}), "
+                          "not the CSV log of a run") from None
+    lines = text.splitlines()
+    if not lines or not lines[0].strip():
+        raise ReplayError(f"{log_file}: empty log (no header line)")
+    n = lines[0].count(",") + 1
+    for i, line in enumerate(lines[1:], start=2):
+        if line.count(",") + 1 != n:
+            what = "the last line, cut short (truncated file?)" if i == len(lines) else "line"
+            raise ReplayError(f"{log_file}: line {i} has {line.count(',') + 1} fields, the header "
+                              f"{n} ({what})")
+
+
+def _read_log(log_file: Path) -> dict:
+    _check_log_text(log_file)
+    try:
+        log = read_log_csv(log_file)
+    except ValueError as err:
+        msg = str(err)
+        raise ReplayError(msg if msg.startswith(str(log_file)) else f"{log_file}: {msg}") from None
+    for col in LOG_COLUMNS_NEEDED:
+        if col not in log:
+            raise ReplayError(f"{log_file}: no column {col!r} (the replay needs "
+                              f"{', '.join(LOG_COLUMNS_NEEDED)})")
+    for col in LOG_COLUMNS_NEEDED:
+        bad = np.flatnonzero(~np.isfinite(log[col]))
+        if bad.size:
+            raise ReplayError(f"{log_file}: column {col!r} is not finite at line {bad[0] + 2} "
+                              f"({log[col][bad[0]]!r}; {bad.size} such rows)")
+    steps = np.diff(log["t"])
+    if np.any(steps <= 0):
+        i = int(np.flatnonzero(steps <= 0)[0])
+        raise ReplayError(f"{log_file}: column 't' does not increase at line {i + 3} "
+                          f"({log['t'][i]:g} then {log['t'][i + 1]:g})")
+    return log
+
+
+# --------------------------------------------------------------------------
+# The view
+
+
+@dataclass
+class CameraView:
+    """A perspective camera in Drake's z-up world (Meshcat's, with +z up on screen)."""
+
+    position: np.ndarray
+    target: np.ndarray
+    fov_deg: float = VIEW_FOV_DEG
+    aspect: float = VIEW_ASPECT
+
+    def project(self, points, width: int, height: int) -> np.ndarray:
+        """Pixel coordinates (column, row from the top left) of world points (n, 3)
+        in a width x height window."""
+        p = np.atleast_2d(np.asarray(points, float))
+        fwd, right, up = self._axes()
+        d = p - self.position
+        depth = d @ fwd
+        tan_half = math.tan(math.radians(self.fov_deg) / 2)
+        x_ndc = (d @ right) / (depth * tan_half * (width / height))
+        y_ndc = (d @ up) / (depth * tan_half)
+        return np.column_stack([(x_ndc + 1) * 0.5 * width, (1 - y_ndc) * 0.5 * height])
+
+    def _axes(self):
+        fwd = self.target - self.position
+        fwd = fwd / np.linalg.norm(fwd)
+        right = np.cross(fwd, [0.0, 0.0, 1.0])
+        right /= np.linalg.norm(right)
+        return fwd, right, np.cross(right, fwd)
+
+    def as_dict(self) -> dict:
+        return {"position": [float(v) for v in self.position],
+                "target": [float(v) for v in self.target], "fov_deg": self.fov_deg,
+                "aspect": self.aspect}
+
+
+def fit_camera(region, z_of, aspect: float = VIEW_ASPECT,
+               elevation_deg: float = VIEW_ELEVATION_DEG, fill: float = VIEW_FILL,
+               along_y: bool | None = None) -> CameraView:
+    """The camera, on the region's long side (east of it when it is longer in y,
+    north to the right on screen; south of it otherwise, east to the right),
+    ``elevation_deg`` above the horizon, at the distance and aim that bring the
+    region's corners (heights ``z_of(x, y)``) just inside the frame, centred.
+    ``along_y`` forces the side (True: east)."""
+    x0, x1, y0, y1 = region
+    xs = np.array([x0, x1, x1, x0, 0.5 * (x0 + x1), 0.5 * (x0 + x1), x0, x1])
+    ys = np.array([y0, y0, y1, y1, y0, y1, 0.5 * (y0 + y1), 0.5 * (y0 + y1)])
+    corners = np.column_stack([xs, ys, z_of(xs, ys)])
+    zc = float(np.mean(corners[:, 2]))
+    if along_y is None:
+        along_y = (y1 - y0) >= (x1 - x0)
+    horizontal = np.array([-1.0, 0.0]) if along_y else np.array([0.0, 1.0])
+    el = math.radians(elevation_deg)
+    fwd = np.array([horizontal[0] * math.cos(el), horizontal[1] * math.cos(el), -math.sin(el)])
+    target = np.array([0.5 * (x0 + x1), 0.5 * (y0 + y1), zc])
+    ground_fwd = np.array([horizontal[0], horizontal[1], 0.0])
+    tan_half = math.tan(math.radians(VIEW_FOV_DEG) / 2)
+    dist = max(x1 - x0, y1 - y0)
+    for _ in range(80):
+        cam = CameraView(target - dist * fwd, target, aspect=aspect)
+        px = cam.project(corners, 2000 * aspect, 2000)
+        nx, ny = px[:, 0] / (1000 * aspect) - 1, 1 - px[:, 1] / 1000
+        # one unit of normalised screen coordinate at the target's depth, on the ground:
+        # D tan(fov/2) aspect across, D tan(fov/2) / sin(elevation) along the view
+        _, right, _ = cam._axes()
+        target = target + 0.7 * dist * tan_half * (
+            0.5 * (nx.min() + nx.max()) * aspect * right
+            + 0.5 * (ny.min() + ny.max()) / math.sin(el) * ground_fwd)
+        extent = max(nx.max() - nx.min(), ny.max() - ny.min()) / 2
+        dist *= (extent / fill) ** 0.7
+    return CameraView(target - dist * fwd, target, aspect=aspect)
+
+
+def ground_in_frame(cam: CameraView, z_ground: float, aspect: float = 2.0,
+                    reach_m: float = 25.0, around=None):
+    """(x0, x1, y0, y1): the bounding box of the ground plane ``z = z_ground`` that
+    the camera sees in a window of that aspect (wider than the fitted one, so that a
+    wide window shows terrain to its edges too), at most ``reach_m`` beyond the
+    region ``around`` (x0, x1, y0, y1)."""
+    fwd, right, up = cam._axes()
+    tan_half = math.tan(math.radians(cam.fov_deg) / 2)
+    hits = []
+    for nx in (-1.0, 1.0):
+        for ny in (-1.0, 1.0):
+            d = fwd + nx * tan_half * aspect * right + ny * tan_half * up
+            if d[2] < -1e-6:
+                hits.append(cam.position + d * (z_ground - cam.position[2]) / d[2])
+            else:  # above the horizon: far away along the ray's horizontal direction
+                h = np.array([d[0], d[1], 0.0])
+                hits.append(cam.position + h / np.linalg.norm(h) * 1e4)
+    hits = np.array(hits)
+    x0, x1 = hits[:, 0].min(), hits[:, 0].max()
+    y0, y1 = hits[:, 1].min(), hits[:, 1].max()
+    if around is not None:
+        a0, a1, b0, b1 = around
+        x0, x1 = max(x0, a0 - reach_m), min(x1, a1 + reach_m)
+        y0, y1 = max(y0, b0 - reach_m), min(y1, b1 + reach_m)
+    return float(x0), float(x1), float(y0), float(y1)
+
+
+def fit_view(xy_sets, z_of, aspect: float = VIEW_ASPECT):
+    """(terrain region, camera, north to the right): the camera of
+    :func:`fit_camera` for the paths' bounding box with the map's margin, and
+    the ground it sees (terrain drawn to the frame's edges)."""
+    region = map_region(xy_sets)
+    x0, x1, y0, y1 = region
+    along_y = (y1 - y0) >= (x1 - x0)
+    cam = fit_camera(region, z_of, aspect, along_y=along_y)
+    terrain = ground_in_frame(cam, float(cam.target[2]), around=region)
+    return terrain, cam, along_y
+
+
+# --------------------------------------------------------------------------
+# Meshes
+
+
+def _linear_rgb(colour) -> np.ndarray:
+    """sRGB colour -> the linear RGB that three.js expects of vertex colours (it
+    encodes the rendered picture back to sRGB)."""
+    c = np.array(to_rgb(colour))
+    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
 
 
 def _terrain_mesh(ground, x0, x1, y0, y1, step_m):
@@ -38,42 +241,136 @@ def _terrain_mesh(ground, x0, x1, y0, y1, step_m):
     z = ground.elevation.heights(gx, gy)
     verts = np.vstack([gx.ravel(), gy.ravel(), z.ravel()])
     soil = ground.soil_map.soil_grid(gx, gy).ravel()
-    palette = {int(k): to_rgb(SOIL_COLOURS.get(int(k), "#dddddd")) for k in np.unique(soil)}
+    ids = np.unique(soil)
+    palette = {int(k): _linear_rgb(soil_colour(int(k))) for k in ids}
     colours = np.array([palette[int(k)] for k in soil]).T
     nx, ny = len(xs), len(ys)
     idx = np.arange(nx * ny).reshape(nx, ny)
     a, b = idx[:-1, :-1].ravel(), idx[1:, :-1].ravel()
     c, d = idx[1:, 1:].ravel(), idx[:-1, 1:].ravel()
     faces = np.hstack([np.vstack([a, b, c]), np.vstack([a, c, d])]).astype(np.int32)
+    return verts, faces, colours, sorted(int(k) for k in ids)
+
+
+def _resample(xy: np.ndarray, spacing_m: float, max_points: int = 20000) -> np.ndarray:
+    """The polyline (n, 2) at about even arc-length spacing (repeated points dropped)."""
+    seg = np.hypot(*np.diff(xy, axis=0).T)
+    keep = np.concatenate([[True], seg > 1e-6])
+    xy = xy[keep]
+    if len(xy) < 2:
+        return xy
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))])
+    n = int(min(max_points, max(2, math.ceil(s[-1] / spacing_m) + 1)))
+    si = np.linspace(0.0, s[-1], n)
+    return np.column_stack([np.interp(si, s, xy[:, 0]), np.interp(si, s, xy[:, 1])])
+
+
+def _band_mesh(xy, width_m, heights, dz, colour, dash=None):
+    """A flat band of the given width along the polyline, ``dz`` above the terrain;
+    ``dash`` (on, off) [m] leaves gaps."""
+    xy = _resample(np.asarray(xy, float), 0.05)
+    if len(xy) < 2:
+        return None
+    tangent = np.gradient(xy, axis=0)
+    tangent /= np.maximum(np.linalg.norm(tangent, axis=1, keepdims=True), 1e-12)
+    normal = np.column_stack([-tangent[:, 1], tangent[:, 0]]) * (0.5 * width_m)
+    left, right = xy + normal, xy - normal
+    pts = np.vstack([left, right])
+    z = heights(pts[:, 0], pts[:, 1]) + dz
+    verts = np.vstack([pts[:, 0], pts[:, 1], z])
+    n = len(xy)
+    i = np.arange(n - 1)
+    if dash is not None:
+        s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))])
+        i = i[np.mod(s[:-1], dash[0] + dash[1]) < dash[0]]
+    faces = np.hstack([np.vstack([i, i + 1, n + i + 1]),
+                       np.vstack([i, n + i + 1, n + i])]).astype(np.int32)
+    colours = np.tile(_linear_rgb(colour)[:, None], (1, verts.shape[1]))
     return verts, faces, colours
+
+
+# --------------------------------------------------------------------------
+# The legend laid over the scene
+
+
+def _swatch(style: str) -> str:
+    return (f'<span style="display:inline-block;width:26px;height:12px;margin-right:7px;'
+            f'vertical-align:middle;{style}"></span>')
+
+
+def _legend_html(sc, soils_shown, has_reference: bool, duration_s: float, view: CameraView,
+                 fps: float, n_frames: int, north_right: bool) -> str:
+    names = soil_names(sc)
+    rows = [f'{_swatch(f"background:{soil_colour(s)};border:1px solid #777")}soil {s}: '
+            f'{html.escape(names.get(s, "?"))}' for s in soils_shown]
+    rows.append(f'<span style="display:inline-block;width:26px;margin-right:7px;text-align:'
+                f'center;vertical-align:middle"><span style="display:inline-block;width:10px;'
+                f'height:10px;border-radius:50%;background:{PLANT_COLOUR}"></span></span>'
+                'crop plants')
+    if has_reference:
+        rows.append(_swatch(f"background:repeating-linear-gradient(90deg,{REFERENCE_COLOUR} 0 "
+                            "7px,transparent 7px 11px);height:5px") + "reference path (dashed)")
+    rows.append(_swatch(f"background:{TRACK_COLOUR};height:6px") + "robot track")
+    rows.append(_swatch(f"background:{ROBOT_COLOUR};border:1px solid #333") +
+                "robot (white nose at the front), at its start pose")
+    rows = "".join(f"<div>{r}</div>" for r in rows)
+    facing = ("camera east of the region, looking west: north is to the right" if north_right
+              else "camera south of the region, looking north: east is to the right")
+    return (
+        f'<div id="drake-gh-legend" data-camera=\'{json.dumps(view.as_dict())}\' '
+        'style="position:absolute;left:10px;top:10px;z-index:10;background:rgba(255,255,255,0.88);'
+        'border:1px solid #999;border-radius:4px;padding:8px 10px;font:12px/1.55 sans-serif;'
+        'color:#222;pointer-events:none;max-width:340px">'
+        f'<div style="font-weight:bold;margin-bottom:3px">{html.escape(sc.name)}: '
+        f'{duration_s:g} s replayed</div>{rows}'
+        f'<div style="margin-top:4px;color:#555;font-size:11px">{facing}; '
+        f'Open Controls, Animations, play ({n_frames} frames at {fps:.3g} fps)</div></div>\n')
+
+
+# --------------------------------------------------------------------------
 
 
 def write_replay(run_dir, out_path=None, fps: float = 20.0, terrain_step_m: float = 0.25) -> Path:
     """Writes the replay of the run in ``run_dir``; returns the file written."""
+    run = Path(run_dir)
+    scenario_file, log_file = run / "scenario.yaml", run / "log.csv"
+    for f in (scenario_file, log_file):
+        if not f.is_file():
+            raise ReplayError(f"{f}: not found (is {run} the output folder of a run?)")
+    if not (isinstance(fps, (int, float)) and 0 < fps <= MAX_FPS):
+        raise ReplayError(f"{run}: --fps must be in (0, {MAX_FPS:g}] frames per second, "
+                          f"got {fps:g}")
+    sc = load_scenario(scenario_file)
+    log = _read_log(log_file)
+
     from pydrake.geometry import Box, Cylinder, Meshcat, MeshcatAnimation, Rgba
     from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 
     from drake_gh.closed_loop import make_path
     from drake_gh.files import write_text
 
-    run = Path(run_dir)
-    scenario_file, log_file = run / "scenario.yaml", run / "log.csv"
-    for f in (scenario_file, log_file):
-        if not f.is_file():
-            raise ReplayError(f"{f}: not found (is {run} the output folder of a run?)")
-    if not fps > 0:
-        raise ReplayError(f"--fps: must be > 0, got {fps}")
-    sc = load_scenario(scenario_file)
-    try:
-        log = read_log_csv(log_file)
-    except ValueError as err:
-        raise ReplayError(str(err)) from None
-    for col in ("t", "x", "y", "theta", "pitch", "roll"):
-        if col not in log:
-            raise ReplayError(f"{log_file}: no column {col!r}")
+    t = log["t"]
+    duration = float(t[-1] - t[0])
+    n_frames = int(math.floor(duration * fps + 1e-9)) + 1
+    if n_frames > MAX_FRAMES:
+        fps_used = (MAX_FRAMES - 1) / duration
+        print(f"{log_file}: {duration:g} s at --fps {fps:g} would be {n_frames} frames, more "
+              f"than {MAX_FRAMES}; animated at {fps_used:.3g} fps", file=sys.stderr)
+        fps, n_frames = fps_used, MAX_FRAMES
+
     ground = build_ground(sc)
     veh = vehicle_params(sc.robot)
     r_w = veh.wheel_radius_m
+    heights = ground.elevation.heights
+    x, y = log["x"], log["y"]
+    ref_xy = None
+    if sc.command.mode == "mpc":
+        path = make_path(sc, ground)
+        pts = path.points(np.linspace(0.0, path.length_m, max(2, int(path.length_m / 0.05))))
+        ref_xy = pts[:, :2]
+    region, view, north_right = fit_view([(x, y)] + ([(ref_xy[:, 0], ref_xy[:, 1])]
+                                        if ref_xy is not None else []), heights)
+    x0, x1, y0, y1 = region
 
     drake_log = logging.getLogger("drake")
     level = drake_log.level
@@ -83,17 +380,14 @@ def write_replay(run_dir, out_path=None, fps: float = 20.0, terrain_step_m: floa
     finally:
         drake_log.setLevel(level)
     meshcat.Delete()
-    x, y = log["x"], log["y"]
-    margin = 3.0
-    x0, x1 = float(x.min()) - margin, float(x.max()) + margin
-    y0, y1 = float(y.min()) - margin, float(y.max()) + margin
-    verts, faces, colours = _terrain_mesh(ground, x0, x1, y0, y1, terrain_step_m)
+    # at most about 60 000 vertices, however far the ground in the frame reaches
+    step = max(terrain_step_m, math.sqrt((x1 - x0) * (y1 - y0) / 60000.0))
+    verts, faces, colours, soils_shown = _terrain_mesh(ground, x0, x1, y0, y1, step)
     meshcat.SetTriangleColorMesh("/terrain", verts, faces, colours)
-    heights = ground.elevation.heights
 
     if ground.greenhouse is not None:
         plant = Cylinder(0.12, 0.6)
-        green = Rgba(0.23, 0.49, 0.17, 1.0)
+        green = Rgba(*to_rgb(PLANT_COLOUR), 1.0)
         pl = ground.greenhouse.plants
         shown = np.flatnonzero((pl[:, 0] >= x0) & (pl[:, 0] <= x1)
                                & (pl[:, 1] >= y0) & (pl[:, 1] <= y1))
@@ -102,44 +396,62 @@ def write_replay(run_dir, out_path=None, fps: float = 20.0, terrain_step_m: floa
             meshcat.SetObject(f"/plants/{i}", plant, green)
             meshcat.SetTransform(f"/plants/{i}", RigidTransform([pl[i, 0], pl[i, 1], z]))
 
-    def lifted(xs, ys, dz=0.03):
-        return np.vstack([xs, ys, heights(xs, ys) + dz])
+    track = _band_mesh(np.column_stack([x, y]), 0.16, heights, 0.02, TRACK_COLOUR)
+    if track is not None:
+        meshcat.SetTriangleColorMesh("/track", *track)
+    if ref_xy is not None:
+        band = _band_mesh(ref_xy, 0.08, heights, 0.035, REFERENCE_COLOUR, dash=(0.3, 0.2))
+        if band is not None:
+            meshcat.SetTriangleColorMesh("/reference", *band)
 
-    if sc.command.mode == "mpc":
-        path = make_path(sc, ground)
-        pts = path.points(np.linspace(0.0, path.length_m, max(2, int(path.length_m / 0.05))))
-        meshcat.SetLine("/reference", lifted(pts[:, 0], pts[:, 1]), 2.0, Rgba(0.12, 0.31, 0.47, 1))
-    step = max(1, len(x) // 4000)
-    meshcat.SetLine("/track", lifted(x[::step], y[::step], 0.04), 2.0, Rgba(0.75, 0.22, 0.17, 1))
-
-    # The robot: body above the wheel centres, four wheels (axes along body y).
+    # The robot: body above the wheel centres, a nose at its front, four wheels
+    # (axes along body y).
     body_h = 0.3
     meshcat.SetObject("/robot/body", Box(sc.robot.body_length_m, sc.robot.body_width_m, body_h),
-                      Rgba(0.95, 0.75, 0.1, 1.0))
+                      Rgba(*to_rgb(ROBOT_COLOUR), 1.0))
     meshcat.SetTransform("/robot/body", RigidTransform([0.0, 0.0, 0.5 * body_h]))
+    nose = 0.18
+    meshcat.SetObject("/robot/nose", Box(nose, 0.5 * sc.robot.body_width_m, 0.02),
+                      Rgba(1.0, 1.0, 1.0, 1.0))
+    meshcat.SetTransform("/robot/nose", RigidTransform(
+        [0.5 * sc.robot.body_length_m - 0.5 * nose - 0.03, 0.0, body_h + 0.01]))
     wheel = Cylinder(r_w, sc.robot.wheel_width_m)
     spin_axis = RotationMatrix.MakeXRotation(math.pi / 2)
     for i, (wx, wy) in enumerate(veh.wheel_xy_m):
-        meshcat.SetObject(f"/robot/wheel{i}", wheel, Rgba(0.1, 0.1, 0.1, 1.0))
+        meshcat.SetObject(f"/robot/wheel{i}", wheel, Rgba(0.15, 0.15, 0.15, 1.0))
         meshcat.SetTransform(f"/robot/wheel{i}", RigidTransform(spin_axis, [wx, wy, 0.0]))
 
-    t = log["t"]
+    def pose(i, z):
+        return RigidTransform(RollPitchYaw(log["roll"][i], -log["pitch"][i], log["theta"][i]),
+                              [x[i], y[i], z])
+
     animation = MeshcatAnimation(frames_per_second=fps)
-    n_frames = int(math.floor((t[-1] - t[0]) * fps)) + 1
-    rows = np.minimum(np.searchsorted(t, t[0] + np.arange(n_frames) / fps), len(t) - 1)
+    animation.set_autoplay(False)
+    rows = np.minimum(np.searchsorted(t, t[0] + np.arange(n_frames) / fps - 1e-9), len(t) - 1)
     z = heights(x[rows], y[rows]) + r_w
     for k, i in enumerate(rows):
-        pose = RigidTransform(RollPitchYaw(log["roll"][i], -log["pitch"][i], log["theta"][i]),
-                              [x[i], y[i], z[k]])
-        animation.SetTransform(k, "/robot", pose)
+        animation.SetTransform(k, "/robot", pose(i, z[k]))
+    meshcat.SetTransform("/robot", pose(0, float(heights(x[:1], y[:1])[0]) + r_w))
     meshcat.SetAnimation(animation)
-    # The view: the grid and axes off, the camera south-west of the scene, above it.
+    # The view: grid and axes off; a strong ambient light (the soils in the
+    # palette's own colours) and a light from above (the relief); a plain dark
+    # background; the fitted camera.
     meshcat.SetProperty("/Grid", "visible", False)
     meshcat.SetProperty("/Axes", "visible", False)
-    cx, cy = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
-    span = max(x1 - x0, y1 - y0)
-    meshcat.SetCameraPose(camera_in_world=[cx - 0.2 * span, cy - 0.62 * span, 0.5 * span],
-                          target_in_world=[cx, cy, 0.0])
+    meshcat.SetProperty("/Lights/AmbientLight/<object>", "intensity", 3.0)
+    meshcat.SetProperty("/Lights/FillLight/<object>", "intensity", 1.2)
+    meshcat.SetTransform("/Lights/FillLight", RigidTransform([-10.0, -15.0, 40.0]))
+    meshcat.SetProperty("/Lights/PointLightNegativeX", "visible", False)
+    meshcat.SetProperty("/Lights/PointLightPositiveX", "visible", False)
+    for key in ("top_color", "bottom_color"):
+        meshcat.SetProperty("/Background/<object>", key, list(to_rgb(BACKGROUND_COLOUR)))
+    meshcat.SetCamera(Meshcat.PerspectiveCamera(fov=view.fov_deg, near=0.05, far=1000.0))
+    meshcat.SetCameraPose(camera_in_world=view.position, target_in_world=view.target)
+    page = meshcat.StaticHtml()
+    legend = _legend_html(sc, soils_shown, ref_xy is not None, duration, view, fps, n_frames,
+                          north_right=north_right)
+    cut = page.rfind("</body>")
+    page = page[:cut] + legend + page[cut:] if cut >= 0 else page + legend
     out = Path(out_path) if out_path is not None else run / "replay.html"
-    write_text(out, meshcat.StaticHtml())
+    write_text(out, page)
     return out

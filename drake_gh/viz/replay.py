@@ -100,7 +100,7 @@ def _read_log(log_file: Path) -> dict:
         bad = np.flatnonzero(~np.isfinite(log[col]))
         if bad.size:
             raise ReplayError(f"{log_file}: column {col!r} is not finite at line {bad[0] + 2} "
-                              f"({log[col][bad[0]]!r}; {bad.size} such rows)")
+                              f"({float(log[col][bad[0]])}; {bad.size} such rows)")
     steps = np.diff(log["t"])
     if np.any(steps <= 0):
         i = int(np.flatnonzero(steps <= 0)[0])

@@ -26,7 +26,7 @@ _API = {
     "dump_scenario": "drake_gh.scenario",
     "Station": "drake_gh.station",
     "make_station": "drake_gh.station",
-    "Stack": "drake_gh.stacks",
+    "Stack": "drake_gh.stacks.stack",
     "stack_for": "drake_gh.stacks",
     "LogPart": "drake_gh.run_log",
     "LogSignal": "drake_gh.run_log",

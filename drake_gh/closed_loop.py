@@ -12,7 +12,8 @@ import dataclasses
 from pydrake.systems.framework import Diagram, DiagramBuilder
 
 from drake_gh.run_log import RunLogger, add_logger
-from drake_gh.stacks import Stack, stack_for
+from drake_gh.stacks import stack_for
+from drake_gh.stacks.stack import Stack
 from drake_gh.station import Station, make_station
 from drake_gh.terrain.ground import Ground
 

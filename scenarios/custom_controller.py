@@ -18,7 +18,6 @@ import math
 import sys
 from pathlib import Path
 
-import numpy as np
 from pydrake.systems.framework import LeafSystem
 
 import drake_gh

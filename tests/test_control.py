@@ -18,7 +18,7 @@ from drake_gh.control.feedforward import GainScheduledFeedforward, load_gain_sch
 from drake_gh.control.limits import AdaptiveLimits, offline_betas, peaks_from_log
 from drake_gh.terrain.soil import MvsimSoil, SoilConfig
 from drake_gh.control.pi import PiConfig, SpeedPi
-from drake_gh.plant.vehicle import G
+from drake_gh.constants import G
 
 from pathlib import Path
 

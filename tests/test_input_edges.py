@@ -212,7 +212,7 @@ def test_huge_elevation_image_is_refused_from_its_header(tmp_path, capsys, side,
 
 
 def test_elevation_image_with_a_corrupt_header_is_refused(tmp_path):
-    from drake_gh.terrain.elevation import ElevationImageError, ImageElevation
+    from drake_gh.terrain.elevation_image import ElevationImageError, ImageElevation
 
     img = png_header_only(tmp_path / "bad.png", 100, 100, crc_ok=False)
     with pytest.raises(ElevationImageError, match="corrupt PNG IHDR header"):
@@ -223,7 +223,7 @@ def test_elevation_image_within_the_limit_loads(tmp_path):
     import numpy as np
     from PIL import Image
 
-    from drake_gh.terrain.elevation import ImageElevation
+    from drake_gh.terrain.elevation_image import ImageElevation
 
     gray = np.tile(np.arange(16, dtype=np.uint8) * 10, (12, 1))
     Image.fromarray(gray, mode="L").save(tmp_path / "ok.png")

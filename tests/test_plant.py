@@ -15,7 +15,8 @@ from drake_gh.plant.ground_probe import GroundProbe
 from drake_gh.plant.layout import ContactIndex, GroundIndex
 from drake_gh.plant.terrain import Terrain
 from drake_gh.plant.terrain_friction import TerrainFriction
-from drake_gh.plant.vehicle import G, vehicle_params
+from drake_gh.constants import G
+from drake_gh.plant.vehicle import vehicle_params
 from drake_gh.plant.wheel_motors import WheelMotors
 from drake_gh.scenario import scenario_from_raw
 from drake_gh.simulate import run_scenario

@@ -179,7 +179,7 @@ def test_replay_in_headless_chromium(short_run, tmp_path, capsys):
     from matplotlib.colors import to_rgb
 
     from drake_gh.viz.plots import PLANT_COLOUR, ROBOT_COLOUR, soil_colour
-    from drake_gh.viz.replay import CameraView
+    from drake_gh.viz.replay_camera import CameraView
 
     chromium = _chromium()
     run = _copy_run(short_run, tmp_path / "run")

@@ -9,7 +9,8 @@ from conftest import flat
 from drake_gh.estimation.slope_torque import SlopeTorqueEstimator
 from drake_gh.plant.imu import Imu
 from drake_gh.plant.layout import GroundIndex
-from drake_gh.plant.vehicle import G, vehicle_params
+from drake_gh.constants import G
+from drake_gh.plant.vehicle import vehicle_params
 from drake_gh.scenario import EstimatorConfig, ImuConfig, scenario_from_raw
 from drake_gh.simulate import run_scenario
 from drake_gh.terrain.ground import build_ground

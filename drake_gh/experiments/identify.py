@@ -33,7 +33,7 @@ import numpy as np
 
 from drake_gh.control.torque_profile import TorqueBreakpoint
 from drake_gh.scenario import InitialPose, Scenario, validate
-from drake_gh.terrain.elevation import ElevationConfig
+from drake_gh.terrain.elevation_config import ElevationConfig
 from drake_gh.terrain.greenhouse import GreenhouseConfig
 from drake_gh.files import atomic_write, write_text
 from drake_gh.simulate import run_scenario

@@ -33,12 +33,13 @@ from drake_gh.plant.terrain_friction import TerrainFriction
 from drake_gh.plant.vehicle_dynamics import VehicleDynamics
 from drake_gh.plant.vehicle import VehicleParams, vehicle_params
 from drake_gh.plant.wheel_motors import WheelMotors
-from drake_gh.scenario import Scenario
 from drake_gh.terrain.ground import Ground
 
 
 class Plant(Diagram):
-    def __init__(self, scenario: Scenario, ground: Ground, vehicle: VehicleParams | None = None):
+    def __init__(self, scenario, ground: Ground, vehicle: VehicleParams | None = None):
+        """``scenario``: a ``drake_gh.scenario.Scenario`` (its physics period,
+        wiring, robot, IMU, seed and duration)."""
         super().__init__()
         h = scenario.physics_period_s
         self.vehicle = vehicle or vehicle_params(scenario.robot)

@@ -7,7 +7,6 @@ re-derives a mass or an inertia on its own.
 import dataclasses
 
 from drake_gh import constants as k
-from drake_gh.constants import G, WHEEL_NAMES, WHEEL_SIDE  # noqa: F401  (re-exported)
 from drake_gh.schema import in_range, non_negative, positive
 
 

@@ -15,7 +15,8 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import LinearSystem, Multiplexer
 
 from drake_gh.plant.layout import ContactIndex, N_WHEELS
-from drake_gh.plant.vehicle import WHEEL_SIDE, VehicleParams
+from drake_gh.constants import WHEEL_SIDE
+from drake_gh.plant.vehicle import VehicleParams
 
 
 class WheelMotors(Diagram):

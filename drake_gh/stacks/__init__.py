@@ -9,17 +9,9 @@ A stack reads the station's outputs it needs, drives its ``tau`` input
 ``build_closed_loop`` instead (``scenarios/custom_controller.py``).
 """
 
-import dataclasses
+from drake_gh.stacks.stack import Stack
 
-
-@dataclasses.dataclass
-class Stack:
-    """What a stack hands back: the torque port that drives the station, its
-    log parts and handles to its systems (for tests and scripts)."""
-
-    tau: object
-    log_parts: list = dataclasses.field(default_factory=list)
-    systems: dict = dataclasses.field(default_factory=dict)
+__all__ = ["Stack", "stack_for"]
 
 
 def _registry():

@@ -8,7 +8,7 @@ from drake_gh.control.path import aisle_path, serpentine_path
 from drake_gh.control.profile import make_profile
 from drake_gh.control.reference import ReferenceTrajectory
 from drake_gh.run_log import LogPart, LogSignal
-from drake_gh.stacks import Stack
+from drake_gh.stacks.stack import Stack
 from drake_gh.stacks.twist_pi import add_inner_loop
 
 

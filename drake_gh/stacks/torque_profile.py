@@ -1,7 +1,7 @@
 """Open loop: the station driven by the scenario's torque profile per side."""
 
 from drake_gh.control.torque_profile import torque_profile_source
-from drake_gh.stacks import Stack
+from drake_gh.stacks.stack import Stack
 
 
 def add_to(builder, station, scenario) -> Stack:

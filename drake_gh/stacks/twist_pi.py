@@ -16,7 +16,7 @@ from drake_gh.control.pi import SpeedPi
 from drake_gh.control.profile import make_profile
 from drake_gh.control.twist import twist_to_wheel_refs_system
 from drake_gh.run_log import LogPart, LogSignal
-from drake_gh.stacks import Stack
+from drake_gh.stacks.stack import Stack
 
 
 def _sides(prefix: str) -> tuple:

@@ -4,13 +4,12 @@ Pure Python + numpy (no pydrake), so the plant systems can call it every physics
 """
 
 from drake_gh.terrain.elevation import (
-    ElevationImageError,
     ElevationSource,
     FlatElevation,
-    ImageElevation,
     ProceduralElevation,
     RampElevation,
 )
+from drake_gh.terrain.elevation_image import ElevationImageError, ImageElevation
 from drake_gh.terrain.greenhouse import Greenhouse, GreenhouseLayout, benchmark_start_pose
 from drake_gh.terrain.soil_map import (
     OVERLAP_RULES,

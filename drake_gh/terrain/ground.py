@@ -10,7 +10,8 @@ import dataclasses
 from dataclasses import dataclass, field
 
 from drake_gh.schema import ConfigError, one_of, require
-from drake_gh.terrain.elevation import ElevationConfig, ElevationSource
+from drake_gh.terrain.elevation import ElevationSource
+from drake_gh.terrain.elevation_config import ElevationConfig
 from drake_gh.terrain.greenhouse import Greenhouse, GreenhouseConfig, GreenhouseLayout
 from drake_gh.terrain.soil import SoilConfig, default_soil, paper_soils, soil_model
 from drake_gh.terrain.soil_map import (

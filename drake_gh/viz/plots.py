@@ -17,7 +17,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.patches import Patch, Rectangle  # noqa: E402
 
-from drake_gh.plant.vehicle import WHEEL_NAMES  # noqa: E402
+from drake_gh.constants import WHEEL_NAMES  # noqa: E402
 
 # Soil id -> colour, shared by the run figure and the 3D replay: bright and far
 # apart in hue, so that each soil is told from the others (and from the plants,

@@ -48,11 +48,11 @@ from drake_gh.schema import (
     fmt,
     in_range,
     increasing_times,
-    load_yaml_file,
     one_of,
     require,
 )
 from drake_gh.terrain.ground import TerrainConfig
+from drake_gh.yaml_files import load_yaml_file
 from drake_gh.terrain.soil import SoilConfig
 
 

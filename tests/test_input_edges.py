@@ -18,7 +18,7 @@ import pytest
 from drake_gh import files
 from drake_gh.cli import build_parser, main
 from drake_gh.scenario import ScenarioError, dump_scenario, load_scenario
-from drake_gh.schema import deep_merge
+from drake_gh.yaml_files import deep_merge
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"

@@ -13,11 +13,13 @@ PKG = ROOT / "drake_gh"
 # What each part of drake_gh may import (README, "How it is built").
 MAY_IMPORT = {
     "constants": set(), "schema": set(), "resources": set(), "files": set(), "run_log": set(),
+    "yaml_files": {"schema"},
     "terrain": {"constants", "schema", "resources"},
     "plant": {"constants", "schema", "terrain"},
     "estimation": {"constants", "schema", "plant"},
     "control": {"constants", "schema", "resources", "files", "plant"},
-    "scenario": {"constants", "schema", "files", "terrain", "plant", "estimation", "control"},
+    "scenario": {"constants", "schema", "yaml_files", "files", "terrain", "plant", "estimation",
+                 "control"},
     "station": {"constants", "run_log", "terrain", "plant", "estimation"},
     "stacks": {"constants", "run_log", "control"},
     "closed_loop": {"run_log", "terrain", "station", "stacks"},

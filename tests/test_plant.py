@@ -57,9 +57,14 @@ def test_vehicle_quantities():
     assert v.mass_per_wheel_kg == pytest.approx(20.5)
     assert v.total_mass_kg == pytest.approx(82.0)
     assert v.wheel_spin_inertia_kgm2 == pytest.approx(0.0384)
-    # box 70 kg of 0.99 x 0.67 m + 4 x 3 kg at (0.265, 0.3)
+    # As Box2D sums the fixtures: a 70 kg box of 0.99 x 0.67 m, and four 3 kg boxes
+    # of the wheels' 0.32 x 0.1 m footprints at (+-0.265, +-0.3): 10.371 (MVSim: 10.37).
     assert v.yaw_inertia_kgm2 == pytest.approx(70 * (0.99 ** 2 + 0.67 ** 2) / 12
+                                               + 4 * 3 * (0.32 ** 2 + 0.1 ** 2) / 12
                                                + 12 * (0.265 ** 2 + 0.3 ** 2))
+    assert round(v.yaw_inertia_kgm2, 3) == 10.371
+    assert vehicle_params(flat(payload=70.0).robot).yaw_inertia_kgm2 == pytest.approx(
+        10.371 + 70 * (0.99 ** 2 + 0.67 ** 2) / 12, abs=1e-3)
     assert v.track_m == pytest.approx(0.6)
 
 

@@ -43,7 +43,7 @@ class VehicleParams:
     wheel_spin_inertia_kgm2: float   # Iyy = 1/2 m_w R^2
     mass_per_wheel_kg: float     # m_p = (M_chassis + m_pl)/nW + m_w
     total_mass_kg: float         # M = M_chassis + m_pl + nW m_w
-    yaw_inertia_kgm2: float      # box of the chassis mass + wheels as point masses
+    yaw_inertia_kgm2: float      # as Box2D computes it: chassis box + each wheel's footprint box
     track_m: float               # y_L - y_R, for twist <-> wheel speeds
     linear_damping_per_s: float
     angular_damping_per_s: float
@@ -61,14 +61,18 @@ def vehicle_params(robot: RobotConfig) -> VehicleParams:
     m_p = chassis / n + robot.wheel_mass_kg
     total = chassis + n * robot.wheel_mass_kg
     box = chassis * (robot.body_length_m ** 2 + robot.body_width_m ** 2) / 12.0
-    points = sum(robot.wheel_mass_kg * (x * x + y * y) for x, y in wheels)
+    # Each wheel a box of its own footprint (diameter x width) at its position,
+    # as Box2D sums the fixtures of a body (MVSim: 10.37 kg m^2 at payload 0).
+    footprint = robot.wheel_mass_kg * ((2.0 * robot.wheel_radius_m) ** 2
+                                       + robot.wheel_width_m ** 2) / 12.0
+    wheels_yaw = sum(footprint + robot.wheel_mass_kg * (x * x + y * y) for x, y in wheels)
     return VehicleParams(
         wheel_xy_m=wheels,
         wheel_radius_m=robot.wheel_radius_m,
         wheel_spin_inertia_kgm2=0.5 * robot.wheel_mass_kg * robot.wheel_radius_m ** 2,
         mass_per_wheel_kg=m_p,
         total_mass_kg=total,
-        yaw_inertia_kgm2=box + points,
+        yaw_inertia_kgm2=box + wheels_yaw,
         track_m=2.0 * yw,
         linear_damping_per_s=robot.linear_damping_per_s,
         angular_damping_per_s=robot.angular_damping_per_s,

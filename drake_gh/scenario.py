@@ -36,6 +36,7 @@ from drake_gh.control.path import PathConfig
 from drake_gh.control.pi import PiConfig
 from drake_gh.control.profile import ProfileConfig
 from drake_gh.control.torque_profile import TorqueBreakpoint
+from drake_gh.control.traction import TractionConfig
 from drake_gh.estimation.slope_torque import EstimatorConfig
 from drake_gh.files import DataPathError, resolve_data_path
 from drake_gh.plant.imu import ImuConfig
@@ -104,12 +105,14 @@ class ControlConfig:
     feedforward: FeedforwardConfig = field(default_factory=FeedforwardConfig)
     mpc: MpcConfig = field(default_factory=MpcConfig)
     limits: LimitsConfig = field(default_factory=LimitsConfig)
+    traction: TractionConfig = field(default_factory=TractionConfig)
 
     def check(self, path: str = "control") -> None:
         self.pi.check(f"{path}.pi")
         self.feedforward.check(f"{path}.feedforward")
         self.mpc.check(f"{path}.mpc")
         self.limits.check(f"{path}.limits")
+        self.traction.check(f"{path}.traction")
 
 
 @dataclass

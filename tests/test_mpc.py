@@ -115,7 +115,7 @@ def _assert_bounds(run, v_max=V_MAX, a_max=A_MAX, command0=(0.0, 0.0)):
 def test_ports_and_no_direct_feedthrough():
     mpc = PathMpc(MpcConfig(), _straight())
     assert mpc.GetInputPort("state").size() == StateIndex.SIZE
-    assert mpc.GetInputPort("limits").size() == 2
+    assert mpc.GetInputPort("limits").size() == 4
     assert mpc.GetOutputPort("twist").size() == 2
     assert mpc.GetOutputPort("mpc_info").size() == MpcInfoIndex.SIZE
     assert not mpc.HasAnyDirectFeedthrough()
@@ -162,7 +162,7 @@ def test_b_bounds_hold_when_the_reference_asks_for_more():
 
     # With limits beta = 0.5: v <= 0.375 m/s, |dv| <= 1 m/s^2 * 10 ms.
     run = kinematic_closed_loop(PathMpc(MpcConfig(), _straight(2.0)),
-                                (10.4, 3.0, math.pi / 2 + 1.0), 2.0, limits=(0.5, 0.5))
+                                (10.4, 3.0, math.pi / 2 + 1.0), 2.0, limits=(0.5, 0.5, 1.0, 1.0))
     _assert_bounds(run, v_max=0.375, a_max=1.0)
     assert run.twist[-1, 0] == pytest.approx(0.375, abs=1e-4)
     assert run.info[-1, MpcInfoIndex.V_MAX_USED] == pytest.approx(0.375)
@@ -172,7 +172,7 @@ def test_b_bounds_hold_when_the_reference_asks_for_more():
 def test_b_a_lowered_speed_limit_is_reached_at_the_deceleration_limit():
     mpc = PathMpc(MpcConfig(), _straight(0.75))
     run = kinematic_closed_loop(mpc, (10.1, 3.0, math.pi / 2), 0.5, command=(0.75, 0.0),
-                                limits=(0.5, 1.0))
+                                limits=(0.5, 1.0, 1.0, 1.0))
     v = run.twist[:, 0]
     # 0.75 -> 0.375 m/s at 2 m/s^2: 0.02 m/s per period, never a fallback.
     assert v[:18] == pytest.approx(0.75 - 0.02 * np.arange(1, 19), abs=1e-9)
@@ -263,11 +263,11 @@ def test_d_infeasible_problem_and_bad_inputs_give_the_braking_fallback():
     assert twist == pytest.approx([0.44, 0.104])
     assert math.isnan(info[MpcInfoIndex.LATERAL_ERROR_M])
     # Non-finite limits.
-    twist, info, ctx = _one_update(mpc, (10.1, 5.0, math.pi / 2), None, limits=(math.inf, 1.0),
+    twist, info, ctx = _one_update(mpc, (10.1, 5.0, math.pi / 2), None, limits=(math.inf, 1.0, 1.0, 1.0),
                                    context=ctx)
     assert info[MpcInfoIndex.STATUS] == 1.0 and info[MpcInfoIndex.FALLBACKS] == 4.0
     # Back to a sound state: solved again, the count stays.
-    mpc.get_limits_input_port().FixValue(ctx, [1.0, 1.0])
+    mpc.get_limits_input_port().FixValue(ctx, [1.0, 1.0, 1.0, 1.0])
     twist, info, ctx = _one_update(mpc, (10.1, 5.0, math.pi / 2), None, context=ctx)
     assert info[MpcInfoIndex.STATUS] == 0.0 and info[MpcInfoIndex.FALLBACKS] == 4.0
     # Braking reaches exactly zero and stays there.

@@ -54,6 +54,9 @@ class LimitsConfig:
     safety_factor: float = 0.9
     offline_log: str = ""
     peaks: list[SectorPeak] = dataclasses.field(default_factory=list)
+    # Scale the MPC's turn rate |omega| and its change |d omega| by beta too
+    # (the paper scales v_max and a_max only).
+    yaw_channel: bool = False
 
     def check(self, path: str = "control.limits") -> None:
         one_of(self.mode, LIMIT_MODES, f"{path}.mode")
@@ -115,15 +118,17 @@ def offline_betas(peaks: dict, soils: dict, m_pw: float, safety: float) -> dict:
 
 class AdaptiveLimits(LeafSystem):
     """Inputs ``soil`` (1) and ``tilt`` (2: pitch, roll); output ``limits``
-    (2: beta_v, beta_a), state updated every ``period_s``."""
-
-    # Log columns of the ``limits`` port (None: not logged; both rows are equal).
-    limits_columns = ("beta", None)
+    (4: beta_v, beta_a, beta_w, beta_dw; the yaw pair is beta with
+    ``yaw_channel``, else 1), state updated every ``period_s``."""
 
     def __init__(self, mode: str, soils: dict, m_pw: float, a_max_mps2: float,
-                 period_s: float, safety: float = 0.9, peaks: dict | None = None):
+                 period_s: float, safety: float = 0.9, peaks: dict | None = None,
+                 yaw_channel: bool = False):
         super().__init__()
         self.mode = mode
+        self.yaw_channel = yaw_channel
+        # Log columns of the ``limits`` port (None: not logged; equal rows once).
+        self.limits_columns = ("beta", None, "beta_omega" if yaw_channel else None, None)
         self._soils = dict(soils)
         self._m_pw = m_pw
         self._a_max = a_max_mps2
@@ -131,7 +136,7 @@ class AdaptiveLimits(LeafSystem):
         self.betas = offline_betas(peaks or {}, self._soils, m_pw, safety) if mode == "offline" else {}
         self._soil = self.DeclareVectorInputPort("soil", 1)
         self._tilt = self.DeclareVectorInputPort("tilt", 2)
-        limits = self.DeclareDiscreteState(np.ones(2))
+        limits = self.DeclareDiscreteState(np.ones(4))
         self.DeclarePeriodicDiscreteUpdateEvent(period_s, 0.0, self._update)
         self.DeclareForcedDiscreteUpdateEvent(self._update)
         self.DeclareInitializationDiscreteUpdateEvent(self._update)
@@ -148,4 +153,5 @@ class AdaptiveLimits(LeafSystem):
         soil = int(round(self._soil.Eval(context)[0]))
         pitch = float(self._tilt.Eval(context)[0]) if self.mode == "online" else 0.0
         b = self.beta(soil, pitch)
-        discrete_state.set_value([b, b])
+        y = b if self.yaw_channel else 1.0
+        discrete_state.set_value([b, b, y, y])

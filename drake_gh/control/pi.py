@@ -64,7 +64,12 @@ def side_mean_matrix() -> np.ndarray:
 
 
 class SpeedPi(Diagram):
-    def __init__(self, gains: PiConfig, period_s: float, wheel_radius_m: float):
+    """``applied_torque_input``: the anti-windup term uses the torque actually
+    applied, from an input ``tau_applied`` (2), instead of the PI's own
+    saturated output -- for a limit after the PI (``control.traction``)."""
+
+    def __init__(self, gains: PiConfig, period_s: float, wheel_radius_m: float,
+                 applied_torque_input: bool = False):
         super().__init__()
         h = period_s
         s = wheel_radius_m if gains.error_unit == "m_per_s" else 1.0
@@ -104,7 +109,10 @@ class SpeedPi(Diagram):
         sat = b.AddNamedSystem("saturation", Saturation(
             -gains.max_torque_nm * np.ones(2), gains.max_torque_nm * np.ones(2)))
         b.Connect(u.get_output_port(), sat.get_input_port())
-        b.Connect(sat.get_output_port(), v_in.get_input_port(2))
+        if applied_torque_input:
+            b.ExportInput(v_in.get_input_port(2), "tau_applied")
+        else:
+            b.Connect(sat.get_output_port(), v_in.get_input_port(2))
         b.Connect(u.get_output_port(), v_in.get_input_port(3))
 
         r = b.ExportInput(v_in.get_input_port(0), "w_ref")

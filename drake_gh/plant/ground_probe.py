@@ -81,7 +81,8 @@ class GroundProbe:
             k1.coefficients, k2.coefficients, k3.coefficients, k4.coefficients)
         return [m1, m2, m3, m4, d1, d2, d3, d4, r1, r2, r3, r4, fgx, fgy,
                 pitch, math.asin(sin_roll), 100.0 * s_x,
-                float(self._soil_at(x, y))]
+                float(self._soil_at(x, y)),
+                float(k1.id), float(k2.id), float(k3.id), float(k4.id)]
 
 
-assert GroundIndex.SIZE == 18  # the list above is written in this layout
+assert GroundIndex.SIZE == 22  # the list above is written in this layout

@@ -28,7 +28,8 @@ class GroundIndex:
     ROLL = 15         # left side up positive [rad]
     GRADE_PCT = 16    # 100 tan(pitch), along the heading
     SOIL = 17         # sector number s under the body centre
-    SIZE = 18
+    WHEEL_SOIL = 18   # 4 values, the soil id under each wheel
+    SIZE = 22
 
 
 class ContactIndex:
@@ -68,7 +69,7 @@ STATE_ROWS = ("x", "y", "theta", "vx_world", "vy_world", "omega_z")
 W_ROWS = _per_wheel("w")
 TILT_ROWS = ("pitch_imu", "roll_imu")
 GROUND_ROWS = (_per_wheel("mu") + _per_wheel("c_d") + _per_wheel("c_rr")
-               + ("F_gx", "F_gy", "pitch", "roll", "grade_pct", "soil"))
+               + ("F_gx", "F_gy", "pitch", "roll", "grade_pct", "soil") + _per_wheel("soil"))
 CONTACT_ROWS = (_per_wheel("load_torque") + ("force_x", "force_y", "moment_z")
                 + _per_wheel("F_lon") + _per_wheel("F_lat") + _per_wheel("F_max")
                 + _per_wheel("slip") + ("F_gx", "F_gy"))

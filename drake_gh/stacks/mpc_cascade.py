@@ -33,7 +33,8 @@ def add_to(builder, station, scenario) -> Stack:
         body_half_width_m=0.5 * sc.robot.body_width_m,
         body_half_length_m=0.5 * sc.robot.body_length_m))
     b.Connect(station.GetOutputPort("state"), mpc.GetInputPort("state"))
-    inner = add_inner_loop(b, station, sc, mpc.GetOutputPort("twist"))
+    inner = add_inner_loop(b, station, sc, mpc.GetOutputPort("twist"),
+                           turn_port=mpc.GetOutputPort("reference_twist"))
     parts = inner.log_parts + [LogPart([LogSignal("mpc_info", mpc.GetOutputPort("mpc_info"),
                                                   tuple(mpc.info_columns))])]
     systems = dict(inner.systems, mpc=mpc)
@@ -41,11 +42,12 @@ def add_to(builder, station, scenario) -> Stack:
     if lim.enabled:
         limits = b.AddNamedSystem("adaptive_limits", AdaptiveLimits(
             lim.mode, ground.soils, station.vehicle.mass_per_wheel_kg, sc.control.mpc.a_max_mps2,
-            sc.control.mpc.period_s, lim.safety_factor, {p.soil: p.f_long_max_n for p in lim.peaks}))
+            sc.control.mpc.period_s, lim.safety_factor, {p.soil: p.f_long_max_n for p in lim.peaks},
+            lim.yaw_channel))
         b.Connect(station.GetOutputPort("soil"), limits.GetInputPort("soil"))
         b.Connect(station.GetOutputPort("tilt"), limits.GetInputPort("tilt"))
         b.Connect(limits.GetOutputPort("limits"), mpc.GetInputPort("limits"))
         parts.append(LogPart([LogSignal("limits", limits.GetOutputPort("limits"),
-                                        AdaptiveLimits.limits_columns)]))
+                                        limits.limits_columns)]))
         systems["limits"] = limits
     return Stack(tau=inner.tau, log_parts=parts, systems=systems)

@@ -14,6 +14,7 @@ from drake_gh.constants import SIDE_NAMES
 from drake_gh.control.feedforward import GainScheduledFeedforward, feedforward_gains
 from drake_gh.control.pi import SpeedPi
 from drake_gh.control.profile import make_profile
+from drake_gh.control.traction import TractionLimit
 from drake_gh.control.twist import twist_to_wheel_refs_system
 from drake_gh.run_log import LogPart, LogSignal
 from drake_gh.stacks.stack import Stack
@@ -51,15 +52,19 @@ def inner_loop_columns(raw: dict) -> dict:
     return col
 
 
-def add_inner_loop(builder, station, scenario, twist_port) -> Stack:
+def add_inner_loop(builder, station, scenario, twist_port, turn_port=None) -> Stack:
     """PI per side on the wheel-speed references of ``twist_port`` (v, omega),
-    with the feedforward when ``control.feedforward.enabled``."""
+    with the feedforward when ``control.feedforward.enabled`` and the traction
+    limit when ``control.traction.enabled`` (in its turn mode while the yaw
+    rate of ``turn_port``, default the twist itself, is a turn's)."""
     sc, vehicle, b = scenario, station.vehicle, builder
     to_wheels = b.AddNamedSystem("twist_to_wheel_refs", twist_to_wheel_refs_system(
         vehicle.track_m, vehicle.wheel_radius_m))
     b.Connect(twist_port, to_wheels.get_input_port())
+    traction = sc.control.traction
     pi = b.AddNamedSystem("speed_pi", SpeedPi(sc.control.pi, sc.physics_period_s,
-                                              vehicle.wheel_radius_m))
+                                              vehicle.wheel_radius_m,
+                                              applied_torque_input=traction.enabled))
     w_ref = to_wheels.get_output_port()
     b.Connect(w_ref, pi.GetInputPort("w_ref"))
     b.Connect(w_ref, station.GetInputPort("w_ref"))
@@ -78,6 +83,20 @@ def add_inner_loop(builder, station, scenario, twist_port) -> Stack:
     else:
         u_ff = b.AddNamedSystem("no_feedforward", ConstantVectorSource(np.zeros(2))).get_output_port()
     b.Connect(u_ff, pi.GetInputPort("u_ff"))
+    tau = pi.GetOutputPort("tau")
+    signals = []
+    if traction.enabled:
+        limit = b.AddNamedSystem("traction_limit", TractionLimit(
+            traction, station.ground.soils, vehicle, sc.control.pi.max_torque_nm))
+        b.Connect(tau, limit.GetInputPort("tau_pi"))
+        b.Connect(station.GetOutputPort("w"), limit.GetInputPort("w"))
+        b.Connect(station.GetOutputPort("ground"), limit.GetInputPort("ground"))
+        b.Connect(turn_port if turn_port is not None else twist_port, limit.GetInputPort("twist"))
+        tau = limit.GetOutputPort("tau")
+        b.Connect(tau, pi.GetInputPort("tau_applied"))
+        signals.append(LogSignal("traction_window", limit.GetOutputPort("window"),
+                                 TractionLimit.window_columns))
+        systems["traction"] = limit
     part = LogPart([
         LogSignal("w_ref", w_ref, _sides("w_ref")),
         LogSignal("w_ref_f", pi.GetOutputPort("ref_filtered"), _sides("w_ref_f")),
@@ -85,7 +104,8 @@ def add_inner_loop(builder, station, scenario, twist_port) -> Stack:
         LogSignal("u_ff", u_ff, _sides("u_ff")),
         LogSignal("twist", twist_port, ("v_ref_cmd", "omega_ref_cmd")),
     ], inner_loop_columns)
-    return Stack(tau=pi.GetOutputPort("tau"), log_parts=[part], systems=systems)
+    parts = [part] + ([LogPart(signals)] if signals else [])
+    return Stack(tau=tau, log_parts=parts, systems=systems)
 
 
 def add_to(builder, station, scenario) -> Stack:

@@ -92,6 +92,22 @@ class MvsimSoil:
         """Soil damping on a wheel spinning at w: C_D w [N m]."""
         return self.c_d * w_radps
 
+    def rolling_torque(self, mass_kg: float, w_radps: float, wheel_radius_m: float) -> float:
+        """The tyre law's rolling-resistance torque T_rr = C_rr m g R tanh(100 w) [N m]."""
+        return self.c_rr * mass_kg * G * wheel_radius_m * math.tanh(100.0 * w_radps)
+
+    def torque_window(self, mass_kg: float, w_radps: float, w_dot_radps2: float,
+                      wheel_radius_m: float, spin_inertia_kgm2: float, share: float) -> tuple:
+        """(lowest, highest) motor torque [N m] that keeps the wheel's
+        longitudinal force within ``share`` of its friction limit: by the tyre
+        law, R F_lon = tau - C_D w - T_rr - Iyy w_dot, so
+        tau = C_D w + T_rr + Iyy w_dot +- share f_max R."""
+        centre = (self.damping_torque(w_radps)
+                  + self.rolling_torque(mass_kg, w_radps, wheel_radius_m)
+                  + spin_inertia_kgm2 * w_dot_radps2)
+        half = share * self.f_max(mass_kg) * wheel_radius_m
+        return centre - half, centre + half
+
     def make_tyre(self, period_s: float, mass_per_wheel_kg: float, wheel_radius_m: float,
                   spin_inertia_kgm2: float, rolling_resistance: bool = True):
         """The tyre law on this soil as a function of plain floats::

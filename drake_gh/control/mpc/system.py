@@ -58,15 +58,18 @@ MEM_GUESS = 4
 
 class CommandLimits:
     """This period's limits on the command: ``v_max = beta_v v_max``, the speed
-    step ``dv_max = beta_a a_max dt``, the turn-rate step ``dw_max`` and ``w_max``."""
+    step ``dv_max = beta_a a_max dt``, the turn rate ``w_max = beta_w omega_max``
+    and its step ``dw_max = beta_dw domega_max dt``."""
 
     __slots__ = ("v_max", "dv_max", "dw_max", "w_max")
 
-    def __init__(self, config: MpcConfig, beta_v: float, beta_a: float, dt: float):
+    def __init__(self, config: MpcConfig, beta_v: float, beta_a: float, dt: float,
+                 beta_w: float = 1.0, beta_dw: float = 1.0):
         self.v_max = beta_v * config.v_max_mps
         self.dv_max = beta_a * config.a_max_mps2 * dt
-        self.dw_max = config.domega_max_radps2 * dt
-        self.w_max = config.omega_max_radps
+        self.dw_max = (config.domega_max_radps2 * dt if beta_dw == 1.0
+                       else beta_dw * config.domega_max_radps2 * dt)
+        self.w_max = config.omega_max_radps if beta_w == 1.0 else beta_w * config.omega_max_radps
 
     def clip(self, v_prev: float, w_prev: float, v_cmd: float, w_cmd: float) -> tuple[float, float]:
         """(v, omega) clipped to the first step's bounds (solver tolerance)."""
@@ -101,16 +104,18 @@ class CommandLimits:
         return v_cmd, w_cmd
 
 
-def clamp_betas(lim) -> tuple[float, float, bool]:
-    """(beta_v, beta_a, ok) of the limits input: beta_v in [0, 1], beta_a in
-    [1e-6, 1]; (1, 1, False) if not finite."""
-    beta_v = float(lim[0])
-    beta_a = float(lim[1])
-    if not (math.isfinite(beta_v) and math.isfinite(beta_a)):
-        return 1.0, 1.0, False
-    beta_v = 0.0 if beta_v < 0.0 else (1.0 if beta_v > 1.0 else beta_v)
-    beta_a = 1e-6 if beta_a < 1e-6 else (1.0 if beta_a > 1.0 else beta_a)
-    return beta_v, beta_a, True
+def clamp_betas(lim) -> tuple[float, float, float, float, bool]:
+    """(beta_v, beta_a, beta_w, beta_dw, ok) of the limits input: beta_v and
+    beta_w in [0, 1], beta_a and beta_dw in [1e-6, 1]; all 1 and ok False if
+    any is not finite."""
+    beta_v, beta_a, beta_w, beta_dw = (float(b) for b in lim)
+    if not all(math.isfinite(b) for b in (beta_v, beta_a, beta_w, beta_dw)):
+        return 1.0, 1.0, 1.0, 1.0, False
+
+    def unit(b, lo):
+        return lo if b < lo else (1.0 if b > 1.0 else b)
+
+    return unit(beta_v, 0.0), unit(beta_a, 1e-6), unit(beta_w, 0.0), unit(beta_dw, 1e-6), True
 
 
 class PathMpc(LeafSystem):
@@ -146,7 +151,12 @@ class PathMpc(LeafSystem):
         self._ref = ReferenceHorizon(n)
 
         self._state_in = self.DeclareVectorInputPort("state", StateIndex.SIZE)
-        self._limits_in = self.DeclareVectorInputPort("limits", 2)
+        # (beta_v, beta_a, beta_w, beta_dw): the speed, acceleration, turn-rate
+        # and turn-acceleration limits' scale (AdaptiveLimits).
+        self._limits_in = self.DeclareVectorInputPort("limits", 4)
+        # The reference's (v, omega) at the robot's projection on the path.
+        self._ref_idx = self.DeclareDiscreteState(2)
+        self.DeclareStateOutputPort("reference_twist", self._ref_idx)
         self._twist_idx = self.DeclareDiscreteState(2)
         self._info_idx = self.DeclareDiscreteState(len(INFO_COLUMNS))
         # memory: [arc length hint (nan: search the whole path), fallbacks so far,
@@ -268,10 +278,11 @@ class PathMpc(LeafSystem):
         mem = context.get_discrete_state(self._mem_idx).get_value()
         s_hint, fallbacks, rescues, skip = mem[:MEM_GUESS].tolist()
         if self._limits_in.HasValue(context):
-            beta_v, beta_a, ok = clamp_betas(self._limits_in.Eval(context))
+            beta_v, beta_a, beta_w, beta_dw, ok = clamp_betas(self._limits_in.Eval(context))
         else:
-            beta_v, beta_a, ok = 1.0, 1.0, True
-        lim = CommandLimits(cfg, beta_v, beta_a, self._dt)
+            beta_v, beta_a, beta_w, beta_dw, ok = 1.0, 1.0, 1.0, 1.0, True
+        lim = CommandLimits(cfg, beta_v, beta_a, self._dt, beta_w, beta_dw)
+        ref_twist = (0.0, 0.0)
         px, py, th = self._state_in.Eval(context)[StateIndex.X:StateIndex.THETA + 1].tolist()
         ok = ok and math.isfinite(px) and math.isfinite(py) and math.isfinite(th)
         solve_time = own_time = 0.0
@@ -283,6 +294,7 @@ class PathMpc(LeafSystem):
             s_new = self.trajectory.track(px, py, s_hint, cfg.projection_window_m,
                                           context.get_time(), self._dt, self._n, ref)
             e_lon, e_lat, e_head = path_errors(px, py, th, ref)
+            ref_twist = (ref.v[0], ref.omega[0])
             ubc = self._set_up(ref, v_prev, w_prev, e_lon, e_lat, e_head, lim)
             clear = self._clear
             # A clearance row left out but violated by the solution: added, solved again.
@@ -309,6 +321,7 @@ class PathMpc(LeafSystem):
         mem_out[MEM_SKIP] = skip
         discrete_state.set_value(self._twist_idx, np.array((v_cmd, w_cmd)))
         discrete_state.set_value(self._mem_idx, mem_out)
+        discrete_state.set_value(self._ref_idx, np.array(ref_twist))
         # In INFO_COLUMNS order; the step time is taken last.
         discrete_state.set_value(self._info_idx, np.array((
             solve_time, time.perf_counter() - t_start, status, fallbacks, lim.v_max,

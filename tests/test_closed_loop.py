@@ -83,8 +83,10 @@ def test_paper_feedforward_changes_sae_measurably(test2_runs, payload):
 def test_constraints_scenario_finds_peaks_then_scales_the_limits():
     """Offline mode without a table: a first run without limits gives the
     peak |F_lon| per sector; beta = min(1, 0.9 mu m_pw g / peak) is applied
-    per sector and written back into the resolved scenario."""
-    sc = load_scenario(SCENARIOS / "constraints.yaml", ["duration_s=26"])
+    per sector and written back into the resolved scenario (the paper's
+    constraint test: constraints.yaml without the traction limit)."""
+    sc = load_scenario(SCENARIOS / "constraints.yaml", [
+        "duration_s=26", "control.traction.enabled=false", "control.limits.yaw_channel=false"])
     res = run_scenario(sc)
     peaks = {p.soil: p.f_long_max_n for p in res.scenario.control.limits.peaks}
     assert set(peaks) >= {1, 2, 3}

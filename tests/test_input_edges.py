@@ -442,10 +442,11 @@ def test_constraints_is_test2_with_its_differences():
     sc = load_scenario(SCENARIOS / "constraints.yaml")
     expected = load_scenario(SCENARIOS / "test2_sectors.yaml", [
         "name=constraints",
-        "description=Seed Test 2 with adaptive MPC limits "
-        "(traction below F_rmax with a 10 % margin)",
+        "description=Seed Test 2 with adaptive MPC limits and the traction limit "
+        "(|F_lon| below F_rmax with a 10 % margin)",
         "control.limits.enabled=true", "control.limits.mode=offline",
-        "control.limits.safety_factor=0.9"])
+        "control.limits.safety_factor=0.9", "control.limits.yaw_channel=true",
+        "control.traction.enabled=true", "control.traction.safety_factor=0.89"])
     assert dump_scenario(sc) == dump_scenario(expected)
     assert "base:" in (SCENARIOS / "constraints.yaml").read_text()
 

@@ -430,3 +430,22 @@ def test_a_config_of_the_same_fields_is_accepted():
     assert isinstance(mpc.config, MpcConfig)
     assert mpc.config.horizon == 3 and mpc.config.v_max_mps == 0.5
     assert mpc.config.rescue_with_clarabel  # a default
+
+
+def test_b_yaw_channel_limits_scale_the_turn_rate_and_its_change():
+    """beta_w, beta_dw = 0.5: |omega| <= 0.75 rad/s and |d omega| <= 1.6 rad/s^2."""
+    run = kinematic_closed_loop(PathMpc(MpcConfig(), _straight(2.0)),
+                                (10.4, 3.0, math.pi / 2 + 1.0), 2.0, limits=(1.0, 1.0, 0.5, 0.5))
+    w = np.concatenate([[0.0], run.twist[:, 1]])
+    assert np.abs(w).max() == pytest.approx(0.5 * W_MAX, abs=1e-4)
+    assert np.abs(np.diff(w)).max() <= 0.5 * DW_MAX * DT + TOL
+    assert np.abs(np.diff(w)).max() == pytest.approx(0.5 * DW_MAX * DT, abs=1e-4)
+
+
+def test_reference_twist_is_the_paths_at_the_robot():
+    """On a straight aisle at the step profile's speed: (v_ref, 0)."""
+    mpc = PathMpc(MpcConfig(), _straight(0.5))
+    ctx = mpc.CreateDefaultContext()
+    _one_update(mpc, (10.1, 5.0, math.pi / 2), (0.5, 0.0), context=ctx, t=2.0)
+    ref = mpc.GetOutputPort("reference_twist").Eval(ctx)
+    assert ref == pytest.approx([0.5, 0.0], abs=1e-12)

@@ -1,10 +1,16 @@
-"""GainScheduledFeedforward: u_ff = K_ff(s, p) tau_slope (SPEC section 5).
+"""GainScheduledFeedforward: u_ff = K_ff(s, p) tau_slope (SPEC section 5),
+and the config of the feedforward whatever its source.
 
 K_ff comes from a gain-schedule YAML file (``package://drake_gh/gains/paper.yaml``,
 shipped with the package, is the seed's Table 3),
 linear in the payload p between the file's breakpoints and clamped outside
 them.  The soil s is the sector the estimator saw under the robot.  An
 optional first-order filter (time constant ``filter_tau_s``) smooths u_ff.
+
+``source: load_observer`` feeds forward the load observer's estimate instead
+(``control/load_observer.py``): u_ff = K tau_load, K = ``uniform_k_ff`` when
+it is >= 0, else 1, on every soil and payload (the observer sees the real
+load, so there is nothing to schedule).
 """
 
 import dataclasses
@@ -16,28 +22,77 @@ import numpy as np
 from pydrake.common.yaml import yaml_load_typed
 from pydrake.systems.framework import LeafSystem
 
+from drake_gh.constants import MAX_PAYLOAD_KG
 from drake_gh.resources import read_once
-from drake_gh.schema import non_negative
+from drake_gh.schema import fmt, in_range, non_negative, one_of, require
+
+SOURCES = ("slope_estimator", "load_observer")
+OBSERVER_SPLITS = ("common_mode", "per_side")
+# Above this the loop of the Table 2 PI, the observer and a slipping wheel at
+# h = 1 ms loses stability (about 370 rad/s, control/load_observer.py).
+MAX_OBSERVER_BANDWIDTH_RADPS = 200.0
 
 
 @dataclasses.dataclass
 class FeedforwardConfig:
-    """u_ff = K_ff(s, p) tau_slope added to the PI output."""
+    """u_ff added to the PI output: K_ff(s, p) tau_slope (``slope_estimator``,
+    the paper's) or K tau_load (``load_observer``)."""
 
     enabled: bool = False
+    # slope_estimator: the IMU's slope torque, gain-scheduled (the paper);
+    # load_observer: the observer's whole load torque from tau and w.
+    source: str = "slope_estimator"
     # Gain-schedule file (relative to the scenario file; package://drake_gh/... is shipped data).
     gains_file: str = "package://drake_gh/gains/paper.yaml"
     # >= 0: this K_ff on every soil instead of the file (1 = the ideal static
     # feedforward of a torque disturbance at the plant input).
     uniform_k_ff: float = -1.0
+    # First-order filter of u_ff (slope_estimator only: the observer's
+    # bandwidth is its filter).
     filter_tau_s: float = 0.0
+    # load_observer: the observer's bandwidth w_o (both eigenvalues at
+    # exp(-w_o h); 95 % of a load step in 4.74 / w_o), in (0, 200] rad/s.
+    observer_bandwidth_radps: float = 50.0
+    # load_observer: which part of the estimate is fed forward: common_mode,
+    # the mean of both sides' loads to both (the yaw mode is left to the PI:
+    # the tyres' lateral friction holds it like a blocked wheel, which a fed-
+    # back load estimate integrates, control/load_observer.py); per_side,
+    # each side its own.
+    observer_feedforward: str = "common_mode"
+    # load_observer: the payload of its nominal model J_n = Iyy + m_pw R^2
+    # (the real payload is never read).
+    observer_nominal_payload_kg: float = 0.0
 
     @property
     def uses_gains_file(self) -> bool:
-        return self.enabled and self.uniform_k_ff < 0
+        return self.enabled and self.source == "slope_estimator" and self.uniform_k_ff < 0
+
+    @property
+    def uses_load_observer(self) -> bool:
+        return self.enabled and self.source == "load_observer"
+
+    @property
+    def observer_gain(self) -> float:
+        """K of u_ff = K tau_load."""
+        return self.uniform_k_ff if self.uniform_k_ff >= 0 else 1.0
+
+    def observer_matrix(self) -> np.ndarray:
+        """(2 x 2): u_ff = this times tau_load (L, R)."""
+        split = np.full((2, 2), 0.5) if self.observer_feedforward == "common_mode" else np.eye(2)
+        return self.observer_gain * split
 
     def check(self, path: str = "control.feedforward") -> None:
         non_negative(self, ("filter_tau_s",), path)
+        one_of(self.source, SOURCES, f"{path}.source")
+        in_range(self.observer_bandwidth_radps, 0, MAX_OBSERVER_BANDWIDTH_RADPS,
+                 f"{path}.observer_bandwidth_radps", lo_open=True)
+        one_of(self.observer_feedforward, OBSERVER_SPLITS, f"{path}.observer_feedforward")
+        in_range(self.observer_nominal_payload_kg, 0, MAX_PAYLOAD_KG,
+                 f"{path}.observer_nominal_payload_kg")
+        if self.source == "load_observer":
+            require(self.filter_tau_s == 0, f"{path}.filter_tau_s",
+                    "must be 0 with source: load_observer (its bandwidth filters it), "
+                    f"got {fmt(self.filter_tau_s)}")
 
 
 @dataclasses.dataclass

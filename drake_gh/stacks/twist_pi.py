@@ -1,5 +1,6 @@
 """The inner loop: a twist (v, omega) -> wheel-speed references -> PI per side
-(+ the gain-scheduled feedforward of the slope torque) -> motor torque.
+(+ the feedforward: the gain-scheduled slope torque, or the load observer's
+whole load torque) -> motor torque.
 
 ``add_inner_loop`` serves this stack (twist from the scenario's profile,
 ``command.mode: twist_profile``) and the MPC cascade (twist from the MPC).
@@ -7,11 +8,12 @@
 
 import numpy as np
 
-from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource
+from pydrake.systems.primitives import ConstantVectorSource, MatrixGain, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
 from drake_gh.constants import SIDE_NAMES
 from drake_gh.control.feedforward import GainScheduledFeedforward, feedforward_gains
+from drake_gh.control.load_observer import make_load_observer
 from drake_gh.control.pi import SpeedPi
 from drake_gh.control.profile import make_profile
 from drake_gh.control.twist import twist_to_wheel_refs_system
@@ -53,7 +55,9 @@ def inner_loop_columns(raw: dict) -> dict:
 
 def add_inner_loop(builder, station, scenario, twist_port) -> Stack:
     """PI per side on the wheel-speed references of ``twist_port`` (v, omega),
-    with the feedforward when ``control.feedforward.enabled``."""
+    with the feedforward when ``control.feedforward.enabled`` (of
+    ``control.feedforward.source``); with the load observer, its estimate is
+    logged as ``tau_load_l/r``."""
     sc, vehicle, b = scenario, station.vehicle, builder
     to_wheels = b.AddNamedSystem("twist_to_wheel_refs", twist_to_wheel_refs_system(
         vehicle.track_m, vehicle.wheel_radius_m))
@@ -66,7 +70,19 @@ def add_inner_loop(builder, station, scenario, twist_port) -> Stack:
     b.Connect(station.GetOutputPort("w"), pi.GetInputPort("w"))
     systems = {"pi": pi}
     ff_cfg = sc.control.feedforward
-    if ff_cfg.enabled:
+    extra_parts = []
+    if ff_cfg.uses_load_observer:
+        observer = b.AddNamedSystem("load_observer", make_load_observer(
+            ff_cfg, sc.robot, sc.physics_period_s))
+        b.Connect(pi.GetOutputPort("tau"), observer.GetInputPort("tau"))
+        b.Connect(station.GetOutputPort("w"), observer.GetInputPort("w"))
+        ff = b.AddNamedSystem("feedforward", MatrixGain(ff_cfg.observer_matrix()))
+        b.Connect(observer.GetOutputPort("tau_load"), ff.get_input_port())
+        u_ff = ff.get_output_port()
+        systems.update(feedforward=ff, load_observer=observer)
+        extra_parts.append(LogPart([LogSignal("tau_load", observer.GetOutputPort("tau_load"),
+                                              _sides("tau_load"))]))
+    elif ff_cfg.enabled:
         k_ff, k_default = feedforward_gains(ff_cfg, list(station.ground.soils),
                                             sc.robot.payload_kg, ff_cfg.gains_file)
         ff = b.AddNamedSystem("feedforward", GainScheduledFeedforward(
@@ -85,7 +101,7 @@ def add_inner_loop(builder, station, scenario, twist_port) -> Stack:
         LogSignal("u_ff", u_ff, _sides("u_ff")),
         LogSignal("twist", twist_port, ("v_ref_cmd", "omega_ref_cmd")),
     ], inner_loop_columns)
-    return Stack(tau=pi.GetOutputPort("tau"), log_parts=[part], systems=systems)
+    return Stack(tau=pi.GetOutputPort("tau"), log_parts=[part] + extra_parts, systems=systems)
 
 
 def add_to(builder, station, scenario) -> Stack:

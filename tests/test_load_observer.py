@@ -96,8 +96,8 @@ def test_steady_estimate_on_flat_ground_is_the_hand_formula(steady_runs):
         formula = (0.75 * w + 0.01 * m_p * G * R * np.tanh(100 * w)
                    + R * 0.1 * v.total_mass_kg * R * w / 4)
         est = log[f"tau_load_{side}"][last]
-        np.testing.assert_allclose(est, formula, atol=2e-4)
-        assert np.ptp(est) < 1e-3                                         # no drift
+        np.testing.assert_allclose(est, formula, atol=5e-5)
+        assert np.ptp(est) < 2e-4                                         # no drift
         np.testing.assert_allclose(est, log[f"tau_{side}"][last], atol=1e-4)   # = applied torque
     assert np.mean(w) == pytest.approx(0.5 / R, rel=1e-3)
 

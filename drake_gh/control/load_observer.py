@@ -31,7 +31,7 @@ the bandwidth w_o.  It is chosen over the first-order Q-filter DOB because
 the DOB's estimate depends directly on the measured speed, with a gain
 ~ w_o J_n: in the loop that adds to the PI's proportional gain, and on a
 slipping wheel -- decoupled from the chassis, inertia Iyy = J_n / 14.7 -- the
-discrete loop at 1 ms is already unstable at w_o ~ 15 rad/s (K_P 70 alone
+discrete loop at 1 ms is already unstable from w_o ~ 12 rad/s (K_P 70 alone
 gives h K_P / Iyy = 1.82 of the limit 2).  The ESO's estimate is one of its
 states (no feedthrough: the loop tau -> estimate -> u_ff -> PI -> tau is
 broken by the state) and reaches the speed through one more integration, so
@@ -59,9 +59,15 @@ and the PI on an integrator is stable for any K_P, K_I > 0; the slow pole
 sits at about -K_I/K_P, which the reference filter (tau_f = K_P/K_I)
 cancels.  :func:`closed_loop_eigenvalues` gives the discrete poles of PI +
 observer + the wheel (rolling with the chassis, or slipping), the test
-checks them inside the unit circle.  A wheel held at a standstill (an
-obstacle) would make the loop an integrator of the torque up to the
-saturation, as with any DOB at K = 1; the plant has no such contact.
+checks them inside the unit circle.  A motion held still whatever the
+torque makes the loop an integrator of the torque up to the saturation, as
+with any DOB at K = 1.  The skid-steer's yaw is such a motion: the tyres'
+lateral friction holds it until a breakaway moment (SPEC section 2), so fed
+back side by side (``observer_feedforward: per_side``) the difference of the
+two estimates winds the torques up into a growing limit cycle with the MPC
+(Test 1 at 70 kg: +-25 N m within 20 s).  The default, ``common_mode``,
+feeds both sides the mean of the two estimates -- slope, soil, payload and
+damping load both sides alike -- and leaves the yaw mode to the PI.
 """
 
 import dataclasses

@@ -32,8 +32,6 @@ torque applied) and ``window`` (4: tau_min L, R, tau_max L, R), state.
 
 import dataclasses
 
-import numpy as np
-
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from drake_gh.constants import WHEEL_SIDE

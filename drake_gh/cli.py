@@ -151,13 +151,16 @@ def _cmd_identify(args) -> int:
         cfg.grades_pct = args.grades
     if args.torque_nm is not None:
         cfg.torque_nm = args.torque_nm
+    if args.speed is not None:
+        cfg.speed_mps = args.speed
     say = None if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
     try:
-        result = identify(base, cfg, progress=say)
+        result = identify(base, cfg, recipe=args.recipe, progress=say)
     except ValueError as err:  # a bad option: "<field>: message"
         field, _, msg = str(err).partition(": ")
         option = {"grades_pct": "--grades", "payloads_kg": "--payloads",
-                  "torque_nm": "--torque-nm"}.get(field, field)
+                  "torque_nm": "--torque-nm", "recipe": "--recipe",
+                  "speed_mps": "--speed"}.get(field, field)
         print(f"drake-gh identify: {option}: {msg}", file=sys.stderr)
         return 2
     except RuntimeError as err:
@@ -249,8 +252,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="also write each case's run outputs in DIR/<case>/")
     _add_quiet(rep, "no progress lines")
     rep.set_defaults(func=_cmd_reproduce)
-    ide = command("identify", "SPEC section 7 identification: K_m, tau_m, K_s(s, p) "
-                              "and K_ff(s, p) as a gain-schedule file")
+    ide = command("identify", "SPEC section 7 identification: K_ff(s, p) as a gain-schedule "
+                              "file (static: d u / d tau_slope in closed loop at a held "
+                              "speed; paper: -K_s / K_m at a held torque)")
     ide.add_argument("scenario", nargs="?", default=None,
                      help="base scenario: vehicle, soils, estimator "
                           f"(default: the shipped {DEFAULT_SCENARIO})")
@@ -262,8 +266,13 @@ def build_parser() -> argparse.ArgumentParser:
                      help="payloads [kg] (default: 0 70)")
     ide.add_argument("--grades", type=float, nargs="+", metavar="PCT",
                      help="constant grades [%%] (default: -4 -2 0 2 4)")
+    ide.add_argument("--recipe", default="static", metavar="RECIPE",
+                     help="static (closed loop, held speed), paper (open loop, held torque) "
+                          "or both (the static gains written, the paper's beside them)")
+    ide.add_argument("--speed", type=float, metavar="MPS",
+                     help="static recipe: held forward speed [m/s] (default: 0.5)")
     ide.add_argument("--torque-nm", type=float, metavar="NM",
-                     help="held torque per wheel [N m] (default: 10)")
+                     help="paper recipe: held torque per wheel [N m] (default: 10)")
     _add_quiet(ide)
     ide.set_defaults(func=_cmd_identify)
     swp = command("sweep", "run the Cartesian product of --vary lists of one "

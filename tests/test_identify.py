@@ -144,7 +144,7 @@ def test_static_gain_is_the_closed_form(static_run):
     for r in res["gains"]:
         soil = soils[r["soil"]]
         u, ts, k = _expected_static(cfg.grades_pct, soil, r["payload_kg"], cfg.speed_mps)
-        assert r["K_ff"] == pytest.approx(k, rel=2e-5), (soil.name, r["payload_kg"])
+        assert r["K_ff"] == pytest.approx(k, rel=1e-5), (soil.name, r["payload_kg"])  # 1.5e-6
         assert r["K_ff_closed_form"] == pytest.approx(k, rel=1e-9)
         # The steady torque and estimate themselves, per side, to 1e-3 N m.
         for p, u_i, ts_i in zip(r["points"], u, ts):
@@ -201,7 +201,7 @@ def test_static_gains_file_cuts_the_tracking_error(static_run, tmp_path):
                 f"control.feedforward.gains_file={path}"]
         sae[ff] = run_scenario(load_scenario(SCENARIOS / "test2_sectors.yaml", sets)
                                ).metrics["tracking"]["SAE_n_filtered_ref"]
-    assert sae["on"] < 0.5 * sae["off"], sae
+    assert sae["on"] < 0.25 * sae["off"], sae                  # measured: 0.058 -> 0.0093
 
 
 def test_static_command_line(tmp_path, capsys):

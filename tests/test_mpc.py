@@ -449,3 +449,23 @@ def test_reference_twist_is_the_paths_at_the_robot():
     _one_update(mpc, (10.1, 5.0, math.pi / 2), (0.5, 0.0), context=ctx, t=2.0)
     ref = mpc.GetOutputPort("reference_twist").Eval(ctx)
     assert ref == pytest.approx([0.5, 0.0], abs=1e-12)
+
+
+def test_force_rows_keep_the_plans_per_wheel_force_under_the_budget():
+    """force_budget 10 N per wheel, m = 20.5 kg, no damping: from rest toward
+    2 m/s the speed rises at most 10/20.5 m/s^2, and while turning
+    |m a| + m_yaw |alpha| <= 10 N."""
+    m, m_yaw = 20.5, 10.371 / 1.2
+    mpc = PathMpc(MpcConfig(), _straight(2.0), force_model=(m, m_yaw, 0.0))
+    assert mpc.GetInputPort("force_budget").size() == 1
+    budget = 10.0
+    run = kinematic_closed_loop(mpc, (10.3, 3.0, math.pi / 2 + 0.3), 2.0, force_budget_n=budget)
+    tw = np.vstack([[0.0, 0.0], run.twist])
+    a = np.diff(tw[:, 0]) / DT
+    alpha = np.diff(tw[:, 1]) / DT
+    assert np.all(np.abs(m * a) + m_yaw * np.abs(alpha) <= budget * (1 + 1e-3) + 1e-6)
+    assert run.info[:, MpcInfoIndex.FALLBACKS].max() == 0.0
+    assert a.max() > 0.3 * budget / m          # the budget is used, not frozen
+    free = kinematic_closed_loop(PathMpc(MpcConfig(), _straight(2.0)),
+                                 (10.3, 3.0, math.pi / 2 + 0.3), 2.0)
+    assert np.abs(np.diff(np.vstack([[0.0, 0.0], free.twist])[:, 0])).max() / DT > 1.9

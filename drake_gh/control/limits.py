@@ -57,6 +57,9 @@ class LimitsConfig:
     # Scale the MPC's turn rate |omega| and its change |d omega| by beta too
     # (the paper scales v_max and a_max only).
     yaw_channel: bool = False
+    # Keep the MPC plan's per-wheel longitudinal force (acceleration and yaw
+    # acceleration) under safety_factor F_rmax less the slope's load.
+    force_rows: bool = False
 
     def check(self, path: str = "control.limits") -> None:
         one_of(self.mode, LIMIT_MODES, f"{path}.mode")
@@ -124,6 +127,8 @@ class AdaptiveLimits(LeafSystem):
     def __init__(self, mode: str, soils: dict, m_pw: float, a_max_mps2: float,
                  period_s: float, safety: float = 0.9, peaks: dict | None = None,
                  yaw_channel: bool = False):
+        """Also output ``force_budget`` (1): safety F_rmax(s) - m g |sin pitch|
+        [N], the longitudinal force per wheel left for the MPC's plan."""
         super().__init__()
         self.mode = mode
         self.yaw_channel = yaw_channel
@@ -137,10 +142,13 @@ class AdaptiveLimits(LeafSystem):
         self._soil = self.DeclareVectorInputPort("soil", 1)
         self._tilt = self.DeclareVectorInputPort("tilt", 2)
         limits = self.DeclareDiscreteState(np.ones(4))
+        budget = self.DeclareDiscreteState(1)
         self.DeclarePeriodicDiscreteUpdateEvent(period_s, 0.0, self._update)
         self.DeclareForcedDiscreteUpdateEvent(self._update)
         self.DeclareInitializationDiscreteUpdateEvent(self._update)
         self.DeclareStateOutputPort("limits", limits)
+        self.DeclareStateOutputPort("force_budget", budget)
+        self._limits_idx, self._budget_idx = limits, budget
 
     def beta(self, soil: int, pitch: float) -> float:
         if self.mode == "offline":
@@ -149,9 +157,15 @@ class AdaptiveLimits(LeafSystem):
         f_need = self._m_pw * (self._a_max + G * abs(math.sin(pitch)))
         return min(1.0, self._safety * f_rmax / f_need)
 
+    def force_budget(self, soil: int, pitch: float) -> float:
+        m = self._m_pw
+        return max(0.0, self._safety * self._soils[soil].f_max(m) - m * G * abs(math.sin(pitch)))
+
     def _update(self, context, discrete_state):
         soil = int(round(self._soil.Eval(context)[0]))
-        pitch = float(self._tilt.Eval(context)[0]) if self.mode == "online" else 0.0
+        tilt = float(self._tilt.Eval(context)[0])
+        pitch = tilt if self.mode == "online" else 0.0
         b = self.beta(soil, pitch)
         y = b if self.yaw_channel else 1.0
-        discrete_state.set_value([b, b, y, y])
+        discrete_state.set_value(self._limits_idx, [b, b, y, y])
+        discrete_state.set_value(self._budget_idx, [self.force_budget(soil, tilt)])

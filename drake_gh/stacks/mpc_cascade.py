@@ -28,17 +28,24 @@ def add_to(builder, station, scenario) -> Stack:
     trajectory = ReferenceTrajectory(make_path(sc, ground), make_profile(sc.command.profile),
                                      turn_speed_mps=sc.command.path.turn_speed_mps)
     bounds = ground.greenhouse.aisle_bounds if ground.greenhouse is not None else None
+    lim = sc.control.limits
+    vehicle = station.vehicle
+    force_model = None
+    if lim.enabled and lim.force_rows:
+        y_w = max(abs(y) for _, y in vehicle.wheel_xy_m)
+        force_model = (vehicle.mass_per_wheel_kg,
+                       vehicle.yaw_inertia_kgm2 / (vehicle.n_wheels * y_w),
+                       vehicle.linear_damping_per_s)
     mpc = b.AddNamedSystem("path_mpc", PathMpc(
         sc.control.mpc, trajectory, bounds,
         body_half_width_m=0.5 * sc.robot.body_width_m,
-        body_half_length_m=0.5 * sc.robot.body_length_m))
+        body_half_length_m=0.5 * sc.robot.body_length_m, force_model=force_model))
     b.Connect(station.GetOutputPort("state"), mpc.GetInputPort("state"))
     inner = add_inner_loop(b, station, sc, mpc.GetOutputPort("twist"),
                            turn_port=mpc.GetOutputPort("reference_twist"))
     parts = inner.log_parts + [LogPart([LogSignal("mpc_info", mpc.GetOutputPort("mpc_info"),
                                                   tuple(mpc.info_columns))])]
     systems = dict(inner.systems, mpc=mpc)
-    lim = sc.control.limits
     if lim.enabled:
         limits = b.AddNamedSystem("adaptive_limits", AdaptiveLimits(
             lim.mode, ground.soils, station.vehicle.mass_per_wheel_kg, sc.control.mpc.a_max_mps2,
@@ -47,6 +54,8 @@ def add_to(builder, station, scenario) -> Stack:
         b.Connect(station.GetOutputPort("soil"), limits.GetInputPort("soil"))
         b.Connect(station.GetOutputPort("tilt"), limits.GetInputPort("tilt"))
         b.Connect(limits.GetOutputPort("limits"), mpc.GetInputPort("limits"))
+        if force_model is not None:
+            b.Connect(limits.GetOutputPort("force_budget"), mpc.GetInputPort("force_budget"))
         parts.append(LogPart([LogSignal("limits", limits.GetOutputPort("limits"),
                                         limits.limits_columns)]))
         systems["limits"] = limits

@@ -34,14 +34,15 @@ class KinematicRun:
 def kinematic_closed_loop(mpc: PathMpc, pose, duration_s: float,
                           command=(0.0, 0.0), limits=None, t0_s: float = 0.0,
                           integration_step_s: float = 0.001,
-                          on_step=None) -> KinematicRun:
+                          on_step=None, force_budget_n: float | None = None) -> KinematicRun:
     """The MPC alone on a unicycle that tracks the commanded twist perfectly.
 
     The unicycle starts at ``pose`` (x, y, theta) with ``command`` in force and
     is integrated with forward Euler every ``integration_step_s``; the MPC
     update (the same callback as its periodic event, run with
     ``CalcForcedDiscreteVariableUpdate``) every ``period_s``.  ``limits``
-    (beta_v, beta_a) is fixed on the limits port when given.  ``on_step(i,
+    (beta_v, beta_a, beta_w, beta_dw) is fixed on the limits port when given,
+    ``force_budget_n`` on the force-budget port (an MPC with force rows).  ``on_step(i,
     context)`` is called after each update (e.g. to read the last result).
     """
     period = mpc.config.period_s
@@ -56,6 +57,8 @@ def kinematic_closed_loop(mpc: PathMpc, pose, duration_s: float,
     fixed = mpc.get_state_input_port().FixValue(ctx, state)
     if limits is not None:
         mpc.get_limits_input_port().FixValue(ctx, np.asarray(limits, dtype=float))
+    if force_budget_n is not None:
+        mpc.GetInputPort("force_budget").FixValue(ctx, [float(force_budget_n)])
     mpc.set_command(ctx, float(command[0]), float(command[1]))
     values = mpc.AllocateDiscreteVariables()
     twist_idx = mpc.twist_state_index

@@ -220,6 +220,28 @@ class QpProgram:
         self._koff_fixed[n:2 * n, 1] = 1.0
         self._kall = None
 
+    def add_force_rows(self, mass_kg: float, yaw_mass_kg: float, dt: float) -> None:
+        """Rows that keep the plan's longitudinal tyre force per wheel under a
+        budget: ``|m dv_k/dt +- m_yaw dw_k/dt| <= budget`` (4 rows per step), m
+        the mass per wheel, m_yaw = I_z / (4 y_w) the yaw inertia on one wheel's
+        lever.  The budget is set every period (``set_force_budget``)."""
+        n, nu = self.n, self.nu
+        a = np.zeros((4 * n, nu))
+        for k in range(n):
+            for j, (sv, sw) in enumerate(((1, 1), (1, -1), (-1, 1), (-1, -1))):
+                a[4 * k + j, 2 * k] = sv * mass_kg / dt
+                a[4 * k + j, 2 * k + 1] = sw * yaw_mass_kg / dt
+        self._force = self.prog.AddLinearConstraint(
+            a, np.full(4 * n, -np.inf), np.full(4 * n, np.inf), self.d).evaluator()
+        self._force_ub = np.full(4 * n, np.inf)
+
+    def set_force_budget(self, budget_n: float) -> None:
+        """The force rows' bound [N] for this period (>= 0)."""
+        ub = self._force_ub
+        if ub[0] != budget_n:
+            ub[:] = budget_n
+            self._force.UpdateUpperBound(ub)
+
     def set_offsets(self, kg: np.ndarray, kc: np.ndarray) -> None:
         """The cost's linear term ``Kg z`` and the clearance rows' offsets ``Kc z``."""
         self._kall = np.vstack([kg, self._koff_fixed, kc])
@@ -227,7 +249,7 @@ class QpProgram:
     def set_limits(self, v_max: float, dv_max: float, dw_max: float, w_max: float) -> None:
         """Constant parts of the limit rows' bounds (the offsets come from z), when
         (v_max, dv_max) changed."""
-        limit_key = (v_max, dv_max)
+        limit_key = (v_max, dv_max, dw_max, w_max)
         if limit_key == self._limit_key:
             return
         self._limit_key = limit_key

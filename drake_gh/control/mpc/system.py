@@ -132,7 +132,11 @@ class PathMpc(LeafSystem):
 
     def __init__(self, config: MpcConfig, trajectory: ReferenceTrajectory,
                  lateral_bounds=None, body_half_width_m: float = 0.335,
-                 body_half_length_m: float = 0.495):
+                 body_half_length_m: float = 0.495, force_model=None):
+        """``force_model``: (mass per wheel [kg], yaw inertia on one wheel's
+        lever I_z / (4 y_w) [kg], the body's linear damping [1/s]) to keep the
+        plan's per-wheel longitudinal force under the ``force_budget`` input
+        less the damping's share m c v (``QpProgram.add_force_rows``)."""
         super().__init__()
         if not isinstance(trajectory, ReferenceTrajectory):
             raise TypeError("trajectory must be a ReferenceTrajectory")
@@ -180,6 +184,12 @@ class PathMpc(LeafSystem):
             self._qp = QpProgram(self._cond, 0)
             self._clear = None
         self._no_kc = np.zeros((0, self._cond.nz))
+        self._force_model = force_model
+        self._budget_in = None
+        if force_model is not None:
+            self._qp.add_force_rows(force_model[0], force_model[1], self._dt)
+            # The per-wheel force the plan may use beyond the standing load [N].
+            self._budget_in = self.DeclareVectorInputPort("force_budget", 1)
         self._solvers = QpSolvers(config, self._qp.prog)
 
     # ================================================================ access
@@ -264,6 +274,9 @@ class PathMpc(LeafSystem):
             changed = clear.update(ref) or changed
         qp = self._qp
         qp.set_limits(lim.v_max, lim.dv_max, lim.dw_max, lim.w_max)
+        if self._force_model is not None:
+            m, _, damping = self._force_model
+            qp.set_force_budget(max(0.0, self._budget - m * damping * v_prev))
         if changed:
             qp.set_offsets(cond.Kg, clear.Kc if clear is not None else self._no_kc)
         ubc = qp.update(cond.H, z, v_prev, lim.v_max, lim.dv_max)
@@ -282,6 +295,10 @@ class PathMpc(LeafSystem):
         else:
             beta_v, beta_a, beta_w, beta_dw, ok = 1.0, 1.0, 1.0, 1.0, True
         lim = CommandLimits(cfg, beta_v, beta_a, self._dt, beta_w, beta_dw)
+        if self._budget_in is not None:
+            budget = float(self._budget_in.Eval(context)[0]) if self._budget_in.HasValue(context) \
+                else math.inf
+            self._budget = budget if math.isfinite(budget) else math.inf
         ref_twist = (0.0, 0.0)
         px, py, th = self._state_in.Eval(context)[StateIndex.X:StateIndex.THETA + 1].tolist()
         ok = ok and math.isfinite(px) and math.isfinite(py) and math.isfinite(th)

@@ -18,6 +18,10 @@ Ports: inputs ``w_ref`` (2: left, right wheel speed references, rad/s),
 ``w`` (4 measured wheel speeds), ``u_ff`` (2 feedforward torques); outputs
 ``tau`` (2, saturated), ``u`` (2, before saturation), ``ref_filtered`` (2,
 rad/s) and ``integral`` (2).
+
+``stop_reset`` (MVSim's reset at standstill) needs a state reset, which these
+primitives cannot do: that variant is SpeedPiStopReset (pi_stop.py), with the
+same equations and ports.
 """
 
 import dataclasses
@@ -48,6 +52,9 @@ class PiConfig:
     max_torque_nm: float = MAX_TORQUE_NM
     # rad_per_s: the paper's design (default); m_per_s: MVSim's twist_pid.
     error_unit: str = "rad_per_s"
+    # MVSim's stop-and-reset: zero torque and PI reset at standstill with a zero
+    # setpoint, torque only against the motion while braking to it (pi_stop.py).
+    stop_reset: bool = False
 
     def check(self, path: str = "control.pi") -> None:
         non_negative(self, ("kp", "ki", "k_aw", "ref_filter_tau_s"), path)

@@ -15,6 +15,7 @@ from drake_gh.constants import SIDE_NAMES
 from drake_gh.control.feedforward import GainScheduledFeedforward, feedforward_gains
 from drake_gh.control.load_observer import make_load_observer
 from drake_gh.control.pi import SpeedPi
+from drake_gh.control.pi_stop import SpeedPiStopReset
 from drake_gh.control.profile import make_profile
 from drake_gh.control.traction import TractionLimit
 from drake_gh.control.twist import twist_to_wheel_refs_system
@@ -66,9 +67,10 @@ def add_inner_loop(builder, station, scenario, twist_port, turn_port=None) -> St
         vehicle.track_m, vehicle.wheel_radius_m))
     b.Connect(twist_port, to_wheels.get_input_port())
     traction = sc.control.traction
-    pi = b.AddNamedSystem("speed_pi", SpeedPi(sc.control.pi, sc.physics_period_s,
-                                              vehicle.wheel_radius_m,
-                                              applied_torque_input=traction.enabled))
+    pi_class = SpeedPiStopReset if sc.control.pi.stop_reset else SpeedPi
+    pi = b.AddNamedSystem("speed_pi", pi_class(sc.control.pi, sc.physics_period_s,
+                                               vehicle.wheel_radius_m,
+                                               applied_torque_input=traction.enabled))
     w_ref = to_wheels.get_output_port()
     b.Connect(w_ref, pi.GetInputPort("w_ref"))
     b.Connect(w_ref, station.GetInputPort("w_ref"))

@@ -117,19 +117,41 @@ def _cmd_diagram(args) -> int:
 
 
 def _cmd_reproduce(args) -> int:
-    from drake_gh.experiments.reproduce import SCENARIOS, reproduce
+    from drake_gh.experiments.reproduce import needed_files, plan, reproduce
     from drake_gh.files import shipped_scenarios_dir
 
     scen_dir = Path(args.scenarios) if args.scenarios is not None else shipped_scenarios_dir()
-    for name in SCENARIOS.values():
+    tests = tuple(f"test{n}" for n in dict.fromkeys(args.tests or (1, 2)))
+    for name in needed_files(tests, constraints=not args.no_constraints):
         if not (scen_dir / name).is_file():
             print(f"drake-gh reproduce: --scenarios: {scen_dir}: no {name} there", file=sys.stderr)
             return 2
+    payloads = tuple(dict.fromkeys(args.payloads or (0.0, 70.0)))
+    for p in payloads:
+        if not 0.0 <= p <= 75.0:
+            print(f"drake-gh reproduce: --payloads: must be in [0, 75] kg, got {p:g}",
+                  file=sys.stderr)
+            return 2
+    the_plan = plan(scen_dir, args.overrides, tests, payloads,
+                    constraints=not args.no_constraints)
+    settings = None
+    if args.grades is not None:
+        from drake_gh.experiments.identify import IdentificationConfig
+
+        if len(set(args.grades)) < 2 or any(abs(g) > 30.0 for g in args.grades):
+            print("drake-gh reproduce: --grades: needs at least two different grades within "
+                  f"+-30 %, got {' '.join(f'{g:g}' for g in args.grades)}", file=sys.stderr)
+            return 2
+        settings = {r: IdentificationConfig(grades_pct=list(args.grades))
+                    for r in ("static", "paper")}
     _check_out_dir(args)
     out = reproduce(scen_dir, args.out, args.overrides, progress=not args.quiet,
-                    write_runs=args.write_runs)
-    print(Path(out["files"][1]).read_text(), end="")
-    print(f"-> {', '.join(str(f) for f in out['files'])}")
+                    write_runs=args.write_runs, identification=settings, the_plan=the_plan)
+    for f in out["files"]:
+        if f.suffix == ".md":
+            print(f.read_text())
+    print(f"{len(out['files'])} files in {out['wall_time_s']:.0f} s -> "
+          f"{', '.join(str(f) for f in out['files'])}")
     return 0
 
 
@@ -241,16 +263,27 @@ def build_parser() -> argparse.ArgumentParser:
                      help="sub-diagram depth to expand (1: station and controllers, 2: the "
                           "plant inside the station, 3: the plant's systems)")
     dia.set_defaults(func=_cmd_diagram)
-    rep = command("reproduce", "seed Table 4: Tests 1 and 2, payload 0/70, FF off/on")
+    rep = command("reproduce", "the paper's results: seed Table 4 (Tests 1 and 2, payload 0/70; "
+                               "no FF, the paper's K_ff table, the paper recipe's and the static "
+                               "recipe's identified K_ff, the load observer), the constraint test "
+                               "and their figures")
     rep.add_argument("--scenarios", metavar="DIR",
-                     help="folder holding test1_concrete.yaml and test2_sectors.yaml "
-                          "(default: the shipped scenarios)")
+                     help="folder holding test1_concrete.yaml, test2_sectors.yaml and "
+                          "constraints.yaml (default: the shipped scenarios)")
     rep.add_argument("--out", required=True, metavar="DIR",
-                     help="output folder (table4.json, table4.md)")
+                     help="output folder (table4.md/json, constraints.md/json, test1.png, "
+                          "test2.png, constraints.png, identify_static/, identify_paper/)")
     _add_set(rep, "override a key in every case; repeatable")
+    rep.add_argument("--tests", type=int, nargs="+", choices=(1, 2), metavar="N",
+                     help="the tests of the feedforward table (default: 1 2)")
+    rep.add_argument("--payloads", type=float, nargs="+", metavar="KG",
+                     help="payloads [kg] of every table (default: 0 70)")
+    rep.add_argument("--grades", type=float, nargs="+", metavar="PCT",
+                     help="grades [%%] of both identifications (default: -4 -2 0 2 4)")
+    rep.add_argument("--no-constraints", action="store_true", help="skip the constraint test")
     rep.add_argument("--write-runs", action="store_true",
                      help="also write each case's run outputs in DIR/<case>/")
-    _add_quiet(rep, "no progress lines")
+    _add_quiet(rep, "no progress lines on stderr")
     rep.set_defaults(func=_cmd_reproduce)
     ide = command("identify", "SPEC section 7 identification: K_ff(s, p) as a gain-schedule "
                               "file (static: d u / d tau_slope in closed loop at a held "

@@ -190,7 +190,6 @@ def test_replay_in_headless_chromium(short_run, tmp_path, capsys):
     _screenshot(chromium, run / "replay.html", png, width, height)
     im = mpimg.imread(png)[..., :3].astype(float)
     assert im.shape == (height, width, 3)
-    n = im.shape[0] * im.shape[1]
     assert im.std() > 0.05, "a blank page"
 
     # The soils under the log's track, in the palette's colours (as lit: within

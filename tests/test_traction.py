@@ -1,7 +1,6 @@
 """Traction safety: the inner loop's traction limit, alone and on the shipped
 constraint test (payload 0 and 70 kg)."""
 
-import json
 import math
 
 import numpy as np

@@ -107,12 +107,14 @@ def test_constraints_scenario_finds_peaks_then_scales_the_limits():
     assert log["beta"][on_gravel[5:]].max() < 1.0   # after the estimator and limits sample
 
 
-def test_serpentine_row_end_u_turn_on_the_full_plant():
+@pytest.mark.parametrize("traction", [False, True])
+def test_serpentine_row_end_u_turn_on_the_full_plant(traction):
     """The shipped serpentine scenario, shortened to the last 4.6 m of aisle 2, the
-    north U-turn (radius 2 m, on the default soil, at 0.3 m/s) and 4.6 m down aisle 3."""
+    north U-turn (radius 2 m, on the default soil, at 0.3 m/s) and 4.6 m down aisle 3;
+    with the traction limit on too (lifted in the turn, in force in the aisles)."""
     sc = load_scenario(SCENARIOS / "serpentine.yaml", [
         "initial_pose.y_m=17.0", "command.path.length_m=4.6", "command.path.n_aisles=2",
-        "duration_s=45"])
+        "duration_s=45", f"control.traction.enabled={str(traction).lower()}"])
     res = run_scenario(sc)
     m, log = res.metrics, res.log
     assert m["mpc"]["fallbacks"] == 0
@@ -138,3 +140,8 @@ def test_serpentine_row_end_u_turn_on_the_full_plant():
     back = (log["x"] > 13.0) & (log["y"] < 20.0)
     assert np.abs(log["x"][back] - 14.1).max() < 0.1
     assert np.all(np.abs(log["tau_l"]) <= 25.0 + 1e-9)
+    if traction:
+        # In the crop rows (gravel, y 15.0-21.6) the window holds: no slip there.
+        rows = (log["y"] < 21.0) & (log["soil"] == 1)
+        slip = np.vstack([log[f"slip_{n}"] for n in ("lf", "rf", "lr", "rr")])
+        assert rows.sum() > 100 and slip[:, rows].max() == 0.0

@@ -262,3 +262,14 @@ def test_turn_speed_caps_arcs_and_slows_down_before_them():
     assert ReferenceTrajectory(path, StepProfile(0.0, 0.5)).speed(2.0, 5.0) == 0.5
     with pytest.raises(ValueError):
         ReferenceTrajectory(path, StepProfile(0.0, 0.5), turn_speed_mps=-1.0)
+
+
+def test_step_profile_at_time_zero_and_a_negative_step_time():
+    from drake_gh.control.profile import ProfileConfig, make_profile
+    from drake_gh.schema import ConfigError
+
+    prof = make_profile(ProfileConfig(kind="step", t_step_s=0.0, v_mps=0.4))
+    assert prof.v(0.0) == 0.4 and prof.v(3.0) == 0.4
+    with pytest.raises(ConfigError) as err:
+        ProfileConfig(kind="step", t_step_s=-1.0).check()
+    assert err.value.key == "command.profile.t_step_s"

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from drake_gh.schema import increasing_times, one_of
+from drake_gh.schema import increasing_times, one_of, require
 
 __all__ = ["ProfileConfig", "TwistBreakpoint", "PiecewiseConstantProfile", "StepProfile",
            "BenchmarkCommandProfile", "make_profile"]
@@ -46,6 +46,8 @@ class ProfileConfig:
 
     def check(self, path: str = "command.profile") -> None:
         one_of(self.kind, PROFILE_KINDS, f"{path}.kind")
+        if self.kind == "step":
+            require(self.t_step_s >= 0, f"{path}.t_step_s", f"must be >= 0, got {self.t_step_s:g}")
         if self.kind == "piecewise":
             increasing_times(self.breakpoints, f"{path}.breakpoints")
 
@@ -143,8 +145,8 @@ class BenchmarkCommandProfile(PiecewiseConstantProfile):
 def make_profile(config: ProfileConfig) -> PiecewiseConstantProfile:
     """The profile a ``command.profile`` block describes."""
     if config.kind == "step":
-        return PiecewiseConstantProfile([(0.0, 0.0, 0.0),
-                                         (config.t_step_s, config.v_mps, config.omega_radps)])
+        step = (config.t_step_s, config.v_mps, config.omega_radps)
+        return PiecewiseConstantProfile([(0.0, 0.0, 0.0), step] if config.t_step_s > 0 else [step])
     if config.kind == "benchmark":
         return BenchmarkCommandProfile()
     return PiecewiseConstantProfile([(b.t_s, b.v_mps, b.omega_radps) for b in config.breakpoints])

@@ -195,25 +195,33 @@ def _cmd_identify(args) -> int:
 
 
 def _cmd_sweep(args) -> int:
-    from drake_gh.experiments.sweep import run_sweep
+    from drake_gh.experiments.sweep import SchedulerError, run_sweep
     from drake_gh.scenario import ScenarioError
 
     if args.jobs < 1:
         print(f"drake-gh sweep: --jobs: must be >= 1, got {args.jobs}", file=sys.stderr)
         return 2
+    if args.scheduler is not None and args.jobs != 1:
+        print("drake-gh sweep: --scheduler: the cluster's workers run the sweep; "
+              "give --jobs or --scheduler, not both", file=sys.stderr)
+        return 2
+    if args.samples < 0:
+        print(f"drake-gh sweep: --samples: must be >= 0, got {args.samples}", file=sys.stderr)
+        return 2
     _check_out_dir(args)
     say = None if args.quiet else (lambda msg: print(msg, file=sys.stderr, flush=True))
     try:
         out = run_sweep(args.scenario, args.vary, args.out, args.overrides, jobs=args.jobs,
-                        write_runs=args.write_runs, progress=say)
+                        write_runs=args.write_runs, progress=say, samples=args.sample,
+                        n_samples=args.samples, seed=args.seed, scheduler=args.scheduler)
     except ScenarioError:
         raise  # one line naming the file, the key and the case (main)
-    except ValueError as err:  # a malformed --vary
+    except (ValueError, SchedulerError) as err:  # a malformed --vary/--sample, no scheduler
         print(f"drake-gh sweep: {err}", file=sys.stderr)
         return 2
     failed = [c["case"] for c in out["cases"] if c["error"]]
-    print(f"{len(out['cases'])} cases, {len(failed)} failed"
-          + (f" ({', '.join(failed)})" if failed else "")
+    print(f"{len(out['cases'])} runs ({out['ran']} run now, {out['skipped']} already done), "
+          f"{len(failed)} failed" + (f" ({', '.join(failed)})" if failed else "")
           + f" -> {', '.join(str(f) for f in out['files'])}")
     return 1 if failed else 0
 
@@ -308,16 +316,28 @@ def build_parser() -> argparse.ArgumentParser:
                      help="paper recipe: held torque per wheel [N m] (default: 10)")
     _add_quiet(ide)
     ide.set_defaults(func=_cmd_identify)
-    swp = command("sweep", "run the Cartesian product of --vary lists of one "
-                           "scenario; writes sweep.csv and sweep.json")
+    swp = command("sweep", "run the Cartesian product of --vary lists of one scenario, each "
+                           "with N seeded --sample draws; writes sweep.csv, sweep.json, "
+                           "summary.json and skips the runs DIR already holds")
     _add_scenario_args(swp)
-    swp.add_argument("--vary", action="append", required=True, metavar="KEY=V1,V2,...",
+    swp.add_argument("--vary", action="append", default=[], metavar="KEY=V1,V2,...",
                      help="a key and its values, e.g. --vary robot.payload_kg=0,35,70; repeatable")
+    swp.add_argument("--sample", action="append", default=[],
+                     metavar="KEY=uniform:A:B|normal:MEAN:STD|choice:V1,V2,...",
+                     help="a key drawn --samples times for every grid case; repeatable")
+    swp.add_argument("--samples", type=int, default=0, metavar="N",
+                     help="draws of the --sample keys per grid case")
+    swp.add_argument("--seed", type=int, default=0,
+                     help="seed of numpy's default_rng for the --sample draws")
     swp.add_argument("--out", required=True, metavar="DIR",
-                     help="output folder (sweep.csv, sweep.json)")
-    swp.add_argument("--jobs", type=int, default=1, help="worker processes")
+                     help="output folder (sweep.csv, sweep.json, summary.json)")
+    swp.add_argument("--jobs", type=int, default=1,
+                     help="1: runs in this process; N > 1: a dask LocalCluster of N "
+                          "single-threaded worker processes")
+    swp.add_argument("--scheduler", metavar="ADDRESS",
+                     help="run on an existing dask cluster, e.g. tcp://host:8786")
     swp.add_argument("--write-runs", action="store_true",
-                     help="also write each case's run outputs in DIR/case_NNN/")
+                     help="also write each run's outputs in DIR/case_NNN[_sKKK]/")
     _add_quiet(swp)
     swp.set_defaults(func=_cmd_sweep)
     rpl = command("replay", "a run in 3D: Meshcat static HTML of the terrain, "

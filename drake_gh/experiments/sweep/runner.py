@@ -79,7 +79,7 @@ def _on_cluster(client, work, on_done):
             index = futures.pop(fut)
             try:
                 result = fut.result()
-            except Exception as err:  # the worker died or the task was lost
+            except Exception as err:  # the worker died or its run was lost
                 result = (None, [], f"{type(err).__name__}: {' '.join(str(err).split())}")
             on_done(index, result)
     except BaseException:

@@ -77,7 +77,7 @@ def _cmd_run(args) -> int:
     sc = load_scenario(args.scenario, args.overrides)
     _check_out_dir(args)
     try:
-        result = run_scenario(sc, progress=not args.quiet)
+        result = run_scenario(sc, progress=not args.quiet, log_to=Path(args.out) / "log.csv")
     except SimulationError as err:
         print(f"{args.scenario}: simulation failed: {err}", file=sys.stderr)
         return 1

@@ -45,15 +45,88 @@ def write_text(path: Path, text: str) -> None:
     atomic_write(Path(path), w)
 
 
-def write_log_csv(path: Path, log: dict) -> None:
-    names = list(log)
-    table = np.column_stack([log[k] for k in names])
+def _write_rows(f, log: dict) -> None:
+    np.savetxt(f, np.column_stack([log[k] for k in log]), delimiter=",", fmt="%.9g")
 
+
+def write_log_csv(path: Path, log: dict) -> None:
     def w(tmp):
         with open(tmp, "w") as f:
-            f.write(",".join(names) + "\n")
-            np.savetxt(f, table, delimiter=",", fmt="%.9g")
+            f.write(",".join(log) + "\n")
+            _write_rows(f, log)
     atomic_write(Path(path), w)
+
+
+class LogCsvWriter:
+    """``log.csv`` written chunk by chunk, to a temporary name in its folder:
+    :meth:`append` a chunk of columns (the header comes with the first),
+    :meth:`close` renames the file to ``path``, :meth:`abort` removes it.  The
+    text is that of :func:`write_log_csv` for the chunks laid end to end."""
+
+    def __init__(self, path):
+        self.path = Path(path)
+        # The folders this creates, removed again by abort() when left empty.
+        self._made = [p for p in (self.path.parent, *self.path.parent.parents) if not p.exists()]
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        fd, self.tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".tmp",
+                                        dir=self.path.parent)
+        self._file = os.fdopen(fd, "w")
+        self.names = None
+        self.rows = 0
+
+    def append(self, log: dict) -> None:
+        if self.names is None:
+            self.names = list(log)
+            self._file.write(",".join(self.names) + "\n")
+        elif list(log) != self.names:
+            raise ValueError(f"{self.path}: a chunk with other columns than the first")
+        n = len(log[self.names[0]]) if self.names else 0
+        if n:
+            _write_rows(self._file, log)
+            self.rows += n
+
+    def close(self) -> Path:
+        self._file.close()
+        os.chmod(self.tmp, 0o666 & ~_UMASK)
+        os.replace(self.tmp, self.path)
+        return self.path
+
+    def abort(self) -> None:
+        self._file.close()
+        if os.path.exists(self.tmp):
+            os.unlink(self.tmp)
+        for folder in self._made:
+            try:
+                folder.rmdir()
+            except OSError:
+                break
+
+
+def iter_log_csv(path, rows: int = 10000):
+    """The samples of a ``log.csv`` as chunks of at most ``rows`` rows
+    (column name -> array), read as they come: the whole file is never held."""
+    with open(path) as fh:
+        names = fh.readline().strip().split(",")
+        while True:
+            lines = [ln for _, ln in zip(range(rows), fh)]
+            if not lines:
+                return
+            data = np.loadtxt(lines, delimiter=",", ndmin=2)
+            yield {n: data[:, i] for i, n in enumerate(names)}
+
+
+def read_log_csv_every(path, every: int = 1) -> dict:
+    """Every ``every``-th sample of a ``log.csv`` (the first included), read
+    chunk by chunk: what is held is the result only."""
+    parts, start = [], 0
+    for chunk in iter_log_csv(path):
+        n = len(next(iter(chunk.values())))
+        first = (-start) % every
+        parts.append({k: v[first::every].copy() for k, v in chunk.items()})
+        start += n
+    if not parts:
+        raise ValueError(f"{path}: no samples")
+    return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
 
 
 def read_log_csv(path) -> dict:

@@ -7,7 +7,8 @@ names) and a function that turns the logged rows into the log's columns, in
 the order they appear in ``log.csv`` (e.g. the body-frame speed from the
 world-frame state).  One logger, on a multiplexer whose inputs carry the
 signals' names, records them all at the log period; :func:`collect_log`
-turns its record into the columns.
+turns its record into the columns, :func:`take_log_chunk` the samples since
+the last chunk (a run that streams its log to disk).
 """
 
 import dataclasses
@@ -92,12 +93,8 @@ def add_logger(builder, parts, period_s: float) -> RunLogger:
     return RunLogger(logger, list(parts), slices, {s.name: s.rows for s in signals})
 
 
-def collect_log(run_logger: RunLogger, context) -> dict:
-    """The log's columns (name -> array of floats), in order, from a
-    simulated context."""
-    log = run_logger.logger.FindLog(context)
-    data = log.data()
-    raw = {"t": log.sample_times()}
+def _columns(run_logger: RunLogger, times, data) -> dict:
+    raw = {"t": times}
     for name, sl in run_logger.slices.items():
         block = data[sl]
         raw[name] = {r: block[i] for i, r in enumerate(run_logger.rows[name]) if r is not None}
@@ -105,3 +102,22 @@ def collect_log(run_logger: RunLogger, context) -> dict:
     for part in run_logger.parts:
         out.update(part.make_columns(raw))
     return {k: np.asarray(v, float) for k, v in out.items()}
+
+
+def collect_log(run_logger: RunLogger, context) -> dict:
+    """The log's columns (name -> array of floats), in order, from a
+    simulated context."""
+    log = run_logger.logger.FindLog(context)
+    return _columns(run_logger, log.sample_times(), log.data())
+
+
+def take_log_chunk(run_logger: RunLogger, context) -> dict:
+    """The columns of the samples logged since the last call (or the start),
+    as :func:`collect_log` makes them; the logger's record in ``context`` is
+    emptied, so that it holds no more than one chunk of the run.  Every column
+    is made of its own sample alone, so the chunks laid end to end are the
+    whole run's log."""
+    log = run_logger.logger.FindMutableLog(context)
+    out = _columns(run_logger, np.array(log.sample_times()), np.array(log.data()))
+    log.Clear()
+    return out

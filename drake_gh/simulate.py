@@ -1,10 +1,17 @@
 """run_scenario(scenario) -> RunResult: simulate, collect the log, compute metrics;
 write_outputs(result, folder): ``log.csv``, ``metrics.json``, ``scenario.yaml``,
 ``plot.png``, each written atomically (``drake_gh.files``).
+
+``run_scenario(..., log_to=PATH)`` streams the log instead: every ``chunk_s``
+of simulated time the logger's samples go to ``PATH`` (a temporary name until
+the run ends) and are dropped from memory, and the metrics are accumulated
+chunk by chunk (:class:`StreamingMetrics`), so that a run's memory does not
+grow with its length.  ``drake-gh run`` streams; library calls keep the log.
 """
 
 import dataclasses
 import json
+import math
 import sys
 import time
 from pathlib import Path
@@ -15,9 +22,10 @@ from pydrake.systems.analysis import Simulator
 
 from drake_gh.closed_loop import ClosedLoop, build_closed_loop
 from drake_gh.control.limits import with_offline_peaks
-from drake_gh.files import atomic_write, remove_stale_outputs, write_log_csv, write_text
-from drake_gh.metrics import compute_metrics
-from drake_gh.run_log import collect_log
+from drake_gh.files import (LogCsvWriter, atomic_write, read_log_csv_every, remove_stale_outputs,
+                            write_log_csv, write_text)
+from drake_gh.metrics import WHEEL_NAMES, compute_metrics, sector_crossings
+from drake_gh.run_log import collect_log, take_log_chunk
 from drake_gh.scenario import Scenario, dump_scenario
 from drake_gh.station import initial_pose_rad
 
@@ -29,10 +37,12 @@ class SimulationError(RuntimeError):
 @dataclasses.dataclass
 class RunResult:
     scenario: Scenario
-    log: dict            # column name -> np.ndarray, LOG_COLUMNS order
+    log: dict | None     # column name -> np.ndarray, LOG_COLUMNS order; None when streamed
     metrics: dict
     wall_time_s: float
     loop: ClosedLoop
+    log_path: Path | None = None   # where the streamed log was written
+    log_rows: int = 0              # its samples
 
 
 def resolve_offline_limits(scenario: Scenario, progress: bool = False) -> Scenario:
@@ -50,13 +60,15 @@ def resolve_offline_limits(scenario: Scenario, progress: bool = False) -> Scenar
 
 
 def run_scenario(scenario: Scenario, progress: bool = False, loop: ClosedLoop | None = None,
-                 chunk_s: float = 1.0, stack=None) -> RunResult:
+                 chunk_s: float = 1.0, stack=None, log_to=None) -> RunResult:
     """Simulates the scenario from its initial pose for its duration.
 
     ``stack``: a controller stack of your own (``add_to(builder, station,
     scenario) -> Stack``) instead of the one ``command.mode`` names; ``loop``:
-    an already built closed loop.  Raises SimulationError if the state
-    becomes non-finite.
+    an already built closed loop; ``log_to``: a ``log.csv`` path to stream the
+    log to every ``chunk_s`` (the result's ``log`` is then None).  Raises
+    SimulationError if the state becomes non-finite (a streamed log is then
+    not written).
     """
     if loop is None:
         if stack is None:
@@ -66,8 +78,38 @@ def run_scenario(scenario: Scenario, progress: bool = False, loop: ClosedLoop | 
     context = simulator.get_mutable_context()
     loop.station.set_initial_pose(context, *initial_pose_rad(scenario))
     station_ctx = loop.station.GetMyContextFromRoot(context)
+
+    writer = LogCsvWriter(log_to) if log_to is not None else None
+    try:
+        log, metrics, wall = _advance(simulator, loop, scenario, station_ctx, chunk_s, progress,
+                                      writer)
+    except BaseException:
+        if writer is not None:
+            writer.abort()
+        raise
+    t_end = scenario.duration_s
+    metrics["run"] = {
+        "simulated_s": t_end,
+        "wall_time_s": round(wall, 4),
+        "real_time_factor": round(t_end / wall, 2) if wall > 0 else None,
+        "physics_steps": int(round(t_end / scenario.physics_period_s)),
+    }
+    if writer is None:
+        return RunResult(scenario, log, metrics, wall, loop)
+    return RunResult(scenario, None, metrics, wall, loop, writer.close(), writer.rows)
+
+
+def _advance(simulator, loop, scenario, station_ctx, chunk_s, progress, writer):
+    """Runs to the end; (log or None, metrics, wall time)."""
+    context = simulator.get_mutable_context()
     state_port = loop.station.GetOutputPort("state")
     w_port = loop.station.GetOutputPort("w")
+    stream = StreamingMetrics(scenario, loop.vehicle, loop.ground.soils) if writer else None
+
+    def flush():
+        chunk = take_log_chunk(loop.run_logger, context)
+        writer.append(chunk)
+        stream.add(chunk)
 
     t_end = scenario.duration_s
     wall0 = time.perf_counter()
@@ -80,6 +122,8 @@ def run_scenario(scenario: Scenario, progress: bool = False, loop: ClosedLoop | 
         x = np.concatenate([state_port.Eval(station_ctx), w_port.Eval(station_ctx)])
         if not np.all(np.isfinite(x)):
             raise SimulationError(f"non-finite plant state at t = {context.get_time():.3f} s")
+        if writer is not None:
+            flush()
         now = time.perf_counter()
         if progress and now - last_print > 2.0:
             rtf = t / (now - wall0)
@@ -87,15 +131,14 @@ def run_scenario(scenario: Scenario, progress: bool = False, loop: ClosedLoop | 
                   file=sys.stderr, flush=True)
             last_print = now
     wall = time.perf_counter() - wall0
+    if writer is not None:
+        flush()
+        return None, stream.result(), wall
     log = collect_log(loop.run_logger, context)
-    metrics = compute_metrics(log, scenario, loop.vehicle, loop.ground.soils)
-    metrics["run"] = {
-        "simulated_s": t_end,
-        "wall_time_s": round(wall, 4),
-        "real_time_factor": round(t_end / wall, 2) if wall > 0 else None,
-        "physics_steps": int(round(t_end / scenario.physics_period_s)),
-    }
-    return RunResult(scenario, log, metrics, wall, loop)
+    return log, compute_metrics(log, scenario, loop.vehicle, loop.ground.soils), wall
+
+
+PLOT_ROWS = 20000   # samples of a streamed log the run's figure shows, at most
 
 
 def resolved_scenario_yaml(sc: Scenario) -> str:
@@ -106,14 +149,189 @@ def resolved_scenario_yaml(sc: Scenario) -> str:
 def write_outputs(result: RunResult, out_dir, plot: bool = True) -> list:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    write_log_csv(out / "log.csv", result.log)
+    if result.log is not None:
+        write_log_csv(out / "log.csv", result.log)
+    elif result.log_path is None or Path(result.log_path).resolve() != (out / "log.csv").resolve():
+        raise ValueError(f"the run's log was streamed to {result.log_path}, not into {out}")
     write_text(out / "metrics.json", json.dumps(result.metrics, indent=2, sort_keys=False) + "\n")
     write_text(out / "scenario.yaml", resolved_scenario_yaml(result.scenario))
     files = ["log.csv", "metrics.json", "scenario.yaml"]
     if plot:
         from drake_gh.viz.plots import plot_run
 
-        atomic_write(out / "plot.png", lambda tmp: plot_run(result, tmp))
+        shown = result
+        if result.log is None:  # the streamed log, read back at most PLOT_ROWS rows
+            every = max(1, math.ceil(result.log_rows / PLOT_ROWS))
+            shown = dataclasses.replace(result, log=read_log_csv_every(result.log_path, every))
+        atomic_write(out / "plot.png", lambda tmp: plot_run(shown, tmp))
         files.append("plot.png")
     remove_stale_outputs(out, files)  # an earlier run's plot.png, replay.html, ...
     return [out / f for f in files]
+
+
+class _Quantiles:
+    """Quantiles of positive durations from a histogram of fixed log-spaced
+    bins (0.23 % wide, 10 ns to 10 s): its memory does not grow with the run."""
+
+    LO, DECADES, PER_DECADE = -8.0, 9, 1000
+
+    def __init__(self):
+        self.counts = np.zeros(self.DECADES * self.PER_DECADE + 1, dtype=np.int64)
+
+    def add(self, v) -> None:
+        v = np.asarray(v, float)
+        k = np.floor((np.log10(np.maximum(v, 1e-300)) - self.LO) * self.PER_DECADE) + 1
+        k = np.clip(np.where(v > 0, k, 0), 0, len(self.counts) - 1).astype(np.int64)
+        self.counts += np.bincount(k, minlength=len(self.counts))
+
+    def quantile(self, q: float) -> float:
+        cum = np.cumsum(self.counts)
+        if cum[-1] == 0:
+            return float("nan")
+        k = int(np.searchsorted(cum, q * (cum[-1] - 1) + 1))
+        if k == 0:
+            return 0.0
+        return float(10.0 ** (self.LO + (k - 0.5) / self.PER_DECADE))
+
+
+class StreamingMetrics:
+    """``compute_metrics`` of a log fed chunk by chunk (:meth:`add`), in
+    memory that does not grow with the run: sums, extrema, counts and the
+    last sample; the MPC's timing quantiles from :class:`_Quantiles` (to
+    0.23 %, where the in-memory metrics give them exactly).  Every other
+    figure is that of ``compute_metrics`` on the whole log."""
+
+    def __init__(self, scenario, vehicle, soils):
+        self.sc, self.vehicle, self.soils = scenario, vehicle, soils
+        self.n = 0
+        self.last = None
+        self.sums = {}
+        self.maxs = {}
+        self.mins = {}
+        self.sectors = {}      # soil -> [count, usage max, |F_lon| max, slip count]
+        self.beta_sectors = {}
+        self.crossings = []
+        self.timing = {k: _Quantiles() for k in
+                       ("mpc_solve_time_s", "mpc_step_time_s", "mpc_solver_own_time_s")}
+
+    def _sum(self, key, v):
+        self.sums[key] = self.sums.get(key, 0.0) + float(np.sum(v))
+
+    def _max(self, key, v):
+        if len(v):
+            self.maxs[key] = max(self.maxs.get(key, -np.inf), float(np.max(v)))
+
+    def _min(self, key, v):
+        if len(v):
+            self.mins[key] = min(self.mins.get(key, np.inf), float(np.min(v)))
+
+    def add(self, log: dict) -> None:
+        n = len(log["t"])
+        if n == 0:
+            return
+        x, y, soil = log["x"], log["y"], log["soil"].astype(int)
+        if self.last is not None:
+            x = np.concatenate([[self.last["x"]], x])
+            y = np.concatenate([[self.last["y"]], y])
+            ts = np.concatenate([[self.last["t"]], log["t"]])
+            s_all = np.concatenate([[int(self.last["soil"])], soil])
+        else:
+            ts, s_all = log["t"], soil
+        self._sum("distance", np.hypot(np.diff(x), np.diff(y)))
+        self.crossings += sector_crossings(ts, s_all)
+        f_lon = np.vstack([log[f"F_lon_{w}"] for w in WHEEL_NAMES])
+        f_max = np.vstack([log[f"F_max_{w}"] for w in WHEEL_NAMES])
+        usage = np.max(np.abs(f_lon) / f_max, axis=0)
+        any_slip = np.any(np.vstack([log[f"slip_{w}"] for w in WHEEL_NAMES]) > 0.5, axis=0)
+        for s in sorted(set(soil.tolist())):
+            m = soil == s
+            acc = self.sectors.setdefault(s, [0, -np.inf, -np.inf, 0])
+            acc[0] += int(np.count_nonzero(m))
+            acc[1] = max(acc[1], float(usage[m].max()))
+            acc[2] = max(acc[2], float(np.abs(f_lon[:, m]).max()))
+            acc[3] += int(np.count_nonzero(any_slip & m))
+        self._max("usage", usage)
+        self._sum("slip", any_slip)
+        self._sum("vx", log["vx"])
+        self._max("pitch", np.abs(log["pitch"]))
+        self._max("grade", np.abs(log["grade_pct"]))
+        if "e_l" in log:
+            e = 0.5 * (log["e_l"] + log["e_r"])
+            for k, v in (("e_l", log["e_l"]), ("e_r", log["e_r"]), ("u_l", log["tau_l"]),
+                         ("u_r", log["tau_r"]), ("e", e), ("u", 0.5 * (log["tau_l"] + log["tau_r"])),
+                         ("ef", 0.5 * (log["w_ref_f_l"] - log["w_side_l"]
+                                       + log["w_ref_f_r"] - log["w_side_r"]))):
+                self._sum(k, np.abs(v))
+            self._sum("e_sq", (e * self.vehicle.wheel_radius_m) ** 2)
+        if "mpc_status" in log:
+            self._sum("lat_sq", log["lateral_error_m"] ** 2)
+            self._max("lat", np.abs(log["lateral_error_m"]))
+            self._max("heading", np.abs(log["heading_error_rad"]))
+            for k, q in self.timing.items():
+                q.add(log[k])
+        if "beta" in log:
+            run = log["t"] > 0.0
+            for k in ("beta", "v_max_cmd", "a_max_cmd"):
+                self._min(k, log[k][run])
+            for s in sorted(set(soil[run].tolist())):
+                b = self.beta_sectors
+                b[s] = min(b.get(s, np.inf), float(np.min(log["beta"][run & (soil == s)])))
+        self.n += n
+        self.last = {k: float(v[-1]) for k, v in log.items()}
+
+    def result(self) -> dict:
+        sc, dt, last, n, S, M = self.sc, self.sc.log_period_s, self.last, self.n, self.sums, self.maxs
+        out = {
+            "scenario": sc.name,
+            "payload_kg": sc.robot.payload_kg,
+            "final_pose": {"x_m": round(last["x"], 4), "y_m": round(last["y"], 4),
+                           "heading_deg": round(math.degrees(last["theta"]), 3)},
+            "distance_m": round(S["distance"] if n > 1 else 0.0, 4),
+            "mean_forward_speed_mps": round(S["vx"] / n, 5),
+            "final_forward_speed_mps": round(last["vx"], 5),
+            "final_wheel_speeds_radps": [round(last[f"w_{w}"], 5) for w in WHEEL_NAMES],
+            "max_abs_pitch_deg": round(math.degrees(M["pitch"]), 4),
+            "max_abs_grade_pct": round(M["grade"], 4),
+            "peak_F_lon_over_F_max": round(M["usage"], 4),
+            "time_in_slip_s": round(S["slip"] * dt, 4),
+            "per_sector": {str(s): {
+                "time_s": round(a[0] * dt, 4),
+                "peak_F_lon_over_F_max": round(a[1], 4),
+                "peak_abs_F_lon_N": round(a[2], 3),
+                "F_rmax_N": round(self.soils[s].f_max(self.vehicle.mass_per_wheel_kg), 3),
+                "time_in_slip_s": round(a[3] * dt, 4)} for s, a in sorted(self.sectors.items())},
+            "sector_crossings": self.crossings,
+        }
+        if "e" in S:
+            sae_n, sci_n = S["e"] * dt / 3.2, S["u"] * dt / 20.0
+            out["tracking"] = {
+                "SAE_l": round(S["e_l"], 4), "SAE_r": round(S["e_r"], 4),
+                "SCI_l": round(S["u_l"], 4), "SCI_r": round(S["u_r"], 4),
+                "SAE_n": round(sae_n, 5), "SCI_n": round(sci_n, 5), "J": round(sae_n + sci_n, 5),
+                "SAE_n_filtered_ref": round(S["ef"] * dt / 3.2, 5),
+                "speed_error_rms_mps": round(math.sqrt(S["e_sq"] / n), 5),
+                "error_against": "raw reference (w_ref - w_side), rad/s",
+                "samples": n, "sample_period_s": dt}
+        if "lat_sq" in S:
+            us = {k: (round(q.quantile(0.5) * 1e6, 1), round(q.quantile(0.99) * 1e6, 1))
+                  for k, q in self.timing.items()}
+            out["mpc"] = {
+                "lateral_error_rms_m": round(math.sqrt(S["lat_sq"] / n), 5),
+                "lateral_error_max_m": round(M["lat"], 5),
+                "heading_error_max_deg": round(math.degrees(M["heading"]), 4),
+                "fallbacks": int(last["mpc_fallbacks"]),
+                "solve_time_median_us": us["mpc_solve_time_s"][0],
+                "solve_time_p99_us": us["mpc_solve_time_s"][1],
+                "step_time_median_us": us["mpc_step_time_s"][0],
+                "step_time_p99_us": us["mpc_step_time_s"][1],
+                "solver_own_time_median_us": us["mpc_solver_own_time_s"][0],
+                "solver_own_time_p99_us": us["mpc_solver_own_time_s"][1],
+                "time_sampling": "one MPC step per log sample (log period = MPC period by default)",
+                "time_quantiles": "from a histogram of 0.23 % wide bins (log streamed to disk)"}
+        if "beta" in self.mins:
+            out["limits"] = {"beta_min": round(self.mins["beta"], 4),
+                             "v_max_min_mps": round(self.mins["v_max_cmd"], 4),
+                             "a_max_min_mps2": round(self.mins["a_max_cmd"], 4),
+                             "beta_per_sector": {str(s): round(b, 4)
+                                                 for s, b in sorted(self.beta_sectors.items())}}
+        return out

@@ -1,0 +1,81 @@
+"""Long missions: the log streamed to disk chunk by chunk (the same text as the
+log held in memory, nothing left under the final name by a failed run, metrics
+that need no whole log), and greenhouse-scale missions."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from drake_gh.files import LogCsvWriter, read_log_csv_every, write_log_csv
+from drake_gh.scenario import load_scenario
+from drake_gh.simulate import SimulationError, run_scenario, write_outputs
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIOS = ROOT / "scenarios"
+TIMING = ("mpc_solve_time_s", "mpc_step_time_s", "mpc_solver_own_time_s")
+
+
+def test_chunked_csv_is_the_text_of_the_whole_log(tmp_path):
+    rng = np.random.default_rng(1)
+    log = {"t": np.arange(25) * 0.01, "x": rng.normal(size=25) * 1e3, "soil": rng.integers(0, 4, 25) * 1.0}
+    write_log_csv(tmp_path / "whole.csv", log)
+    w = LogCsvWriter(tmp_path / "log.csv")
+    for a, b in ((0, 7), (7, 7), (7, 20), (20, 25)):      # an empty chunk too
+        w.append({k: v[a:b] for k, v in log.items()})
+        assert not (tmp_path / "log.csv").exists()         # only the temporary name so far
+    w.close()
+    assert (tmp_path / "log.csv").read_bytes() == (tmp_path / "whole.csv").read_bytes()
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
+    every3 = read_log_csv_every(tmp_path / "log.csv", 3)
+    np.testing.assert_array_equal(every3["t"], np.round(log["t"][::3], 9))
+
+
+def test_an_aborted_stream_leaves_nothing(tmp_path):
+    w = LogCsvWriter(tmp_path / "new" / "deeper" / "log.csv")
+    w.append({"t": np.zeros(3)})
+    w.abort()
+    assert list(tmp_path.iterdir()) == []
+
+
+def _text_without_timing(path):
+    lines = Path(path).read_text().splitlines()
+    keep = [i for i, n in enumerate(lines[0].split(",")) if n not in TIMING]
+    return [[row.split(",")[i] for i in keep] for row in lines]
+
+
+def test_streamed_run_equals_the_run_in_memory(tmp_path):
+    sc = load_scenario(SCENARIOS / "test2_sectors.yaml",
+                       ["duration_s=3", "control.limits.enabled=true", "control.limits.mode=online"])
+    kept = run_scenario(sc)
+    write_outputs(kept, tmp_path / "kept", plot=False)
+    streamed = run_scenario(sc, log_to=tmp_path / "streamed" / "log.csv", chunk_s=0.37)
+    assert streamed.log is None and streamed.log_rows == len(kept.log["t"])
+    files = write_outputs(streamed, tmp_path / "streamed", plot=False)
+    assert [f.name for f in files] == ["log.csv", "metrics.json", "scenario.yaml"]
+    assert (_text_without_timing(tmp_path / "kept" / "log.csv")
+            == _text_without_timing(tmp_path / "streamed" / "log.csv"))
+    a, b = kept.metrics, streamed.metrics
+    for m in (a, b):
+        m.pop("run")
+        for k in [k for k in m["mpc"] if "_time_" in k or k == "time_quantiles"]:
+            m["mpc"].pop(k)
+    assert json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
+    assert "limits" in b and "tracking" in b
+
+
+def test_a_failed_streamed_run_writes_no_log(tmp_path, monkeypatch):
+    sc = load_scenario(SCENARIOS / "open_loop_aisle.yaml", ["duration_s=2"])
+    import drake_gh.simulate as sim
+
+    calls = []
+
+    def failing(chunk):
+        calls.append(chunk)
+        if len(calls) == 2:
+            raise SimulationError("stopped on purpose at the second chunk")
+    monkeypatch.setattr(sim.StreamingMetrics, "add", lambda self, chunk: failing(chunk))
+    with pytest.raises(SimulationError):
+        run_scenario(sc, log_to=tmp_path / "out" / "log.csv")
+    assert not (tmp_path / "out").exists()

@@ -79,3 +79,19 @@ def test_a_failed_streamed_run_writes_no_log(tmp_path, monkeypatch):
     with pytest.raises(SimulationError):
         run_scenario(sc, log_to=tmp_path / "out" / "log.csv")
     assert not (tmp_path / "out").exists()
+
+
+def test_greenhouse_full_drives_two_u_turns_without_fallback(tmp_path):
+    """The first 135 s of greenhouse_full: up aisle 0, the north turn, down
+    aisle 1, the south turn and up aisle 2, streamed as the CLI does."""
+    sc = load_scenario(SCENARIOS / "greenhouse_full.yaml", ["duration_s=135"])
+    res = run_scenario(sc, log_to=tmp_path / "log.csv", chunk_s=5.0)
+    m = res.metrics
+    assert m["mpc"]["fallbacks"] == 0
+    pose = m["final_pose"]
+    assert pose["x_m"] == pytest.approx(10.1, abs=0.1)       # in aisle 2
+    assert pose["heading_deg"] == pytest.approx(90.0, abs=5.0)
+    assert 3.0 < pose["y_m"] < 21.6
+    log = read_log_csv_every(tmp_path / "log.csv", 10)
+    assert log["y"].max() > 21.6 + 1.5 and log["y"].min() < 1.0 - 1.5  # both turns driven
+    assert m["mpc"]["lateral_error_max_m"] < 0.4

@@ -23,29 +23,66 @@ is 1.0 m x 1.0 m around its centre, and foliage width is not modelled here.
 """
 
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from drake_gh.constants import AISLE_PITCH_M, N_AISLES, PLANT_JITTER_M, START_POSE
 from drake_gh.schema import non_negative, positive, require
 
-__all__ = ["GreenhouseConfig", "GreenhouseLayout", "Greenhouse", "benchmark_start_pose"]
+__all__ = ["CropBlockConfig", "GreenhouseConfig", "GreenhouseLayout", "Greenhouse",
+           "benchmark_start_pose"]
+
+
+@dataclass
+class CropBlockConfig:
+    """A block of crop rows: every row's plant lines run from y_min_m to
+    y_max_m with ``plants_per_line`` plants (at y_min + i * length / n)."""
+
+    y_min_m: float = 1.5
+    y_max_m: float = 12.5
+    plants_per_line: int = 15
+
+    def check(self, path: str) -> None:
+        require(self.y_max_m > self.y_min_m, f"{path}.y_max_m",
+                f"must be > y_min_m ({self.y_min_m:g}), got {self.y_max_m:g}")
+        require(self.plants_per_line >= 1, f"{path}.plants_per_line",
+                f"must be >= 1, got {self.plants_per_line}")
+
+
+def benchmark_blocks() -> list[CropBlockConfig]:
+    """The benchmark's south and north blocks, the cross-aisle between them."""
+    return [CropBlockConfig(1.5, 12.5, 15), CropBlockConfig(15.2, 21.2, 10)]
 
 
 @dataclass
 class GreenhouseConfig:
-    """Crop rows of the benchmark greenhouse (obstacles for the MPC and maps)."""
+    """Crop rows (obstacles for the MPC and maps): the benchmark greenhouse by
+    default; any number of aisles, their pitch (aisle width + row width), the
+    first aisle's centre line and the blocks of rows along y (row length,
+    cross-aisles between blocks)."""
 
     enabled: bool = True
     n_aisles: int = N_AISLES
     aisle_pitch_m: float = AISLE_PITCH_M
     plant_jitter_m: float = PLANT_JITTER_M
+    first_aisle_x_m: float = 2.1
+    blocks: list[CropBlockConfig] = field(default_factory=benchmark_blocks)
 
     def check(self, path: str = "terrain.greenhouse") -> None:
         require(self.n_aisles >= 1, f"{path}.n_aisles", f"must be >= 1, got {self.n_aisles}")
         positive(self, ("aisle_pitch_m",), path)
         non_negative(self, ("plant_jitter_m",), path)
+        require(self.aisle_pitch_m > 1.2 + self.plant_jitter_m, f"{path}.aisle_pitch_m",
+                f"must exceed the row width 1.2 + plant_jitter_m ({1.2 + self.plant_jitter_m:g}), "
+                f"got {self.aisle_pitch_m:g}")
+        require(len(self.blocks) >= 1, f"{path}.blocks", "must hold at least one block")
+        for i, b in enumerate(self.blocks):
+            b.check(f"{path}.blocks[{i}]")
+            if i:
+                require(b.y_min_m >= self.blocks[i - 1].y_max_m, f"{path}.blocks[{i}].y_min_m",
+                        f"must be >= the block before's y_max_m "
+                        f"({self.blocks[i - 1].y_max_m:g}), got {b.y_min_m:g}")
 
 
 def benchmark_start_pose() -> tuple[float, float, float]:
@@ -66,6 +103,8 @@ class GreenhouseLayout:
     plants_south: int = 15  # plants per line in the south block
     plants_north: int = 10  # plants per line in the north block
     first_aisle_x_m: float = 2.1  # nominal centre of aisle 0
+    # ((y0, y1, plants per line), ...) south to north; None: the two blocks above.
+    block_list: tuple | None = None
 
     def __post_init__(self) -> None:
         if int(self.n_aisles) != self.n_aisles or self.n_aisles < 1:
@@ -87,9 +126,22 @@ class GreenhouseLayout:
 
     @classmethod
     def from_config(cls, config) -> "GreenhouseLayout":
-        """The benchmark layout with a scenario's ``terrain.greenhouse`` settings."""
+        """The layout of a scenario's ``terrain.greenhouse`` block."""
+        blocks = tuple((float(b.y_min_m), float(b.y_max_m), int(b.plants_per_line))
+                       for b in config.blocks)
+        if blocks == tuple((b.y_min_m, b.y_max_m, b.plants_per_line) for b in benchmark_blocks()):
+            blocks = None      # the benchmark's: the same plants, in the same order
+        # Row 0's plant lines 1.3 m and 2.5 m east of aisle 0's centre line at
+        # the benchmark's pitch of 4 m, centred between the aisles at any other.
+        shift = (config.first_aisle_x_m - 2.1) + 0.5 * (config.aisle_pitch_m - AISLE_PITCH_M)
         return cls(n_aisles=config.n_aisles, aisle_pitch_m=config.aisle_pitch_m,
-                   plant_jitter_m=config.plant_jitter_m)
+                   plant_jitter_m=config.plant_jitter_m, row_x_m=(3.4 + shift, 4.6 + shift),
+                   first_aisle_x_m=config.first_aisle_x_m, block_list=blocks)
+
+    @property
+    def y_span_m(self) -> tuple[float, float]:
+        """(south end, north end) of the crop rows."""
+        return (self.blocks[0][0], self.blocks[-1][1])
 
     def aisle_centres_x(self) -> list[float]:
         """Nominal aisle centre lines, ``first_aisle_x + pitch * k`` (2.1 + 4k)."""
@@ -103,7 +155,10 @@ class GreenhouseLayout:
 
     @property
     def blocks(self) -> tuple[tuple[float, float, int], ...]:
-        """((y0, y1, plants per line), ...) for the south and north blocks."""
+        """((y0, y1, plants per line), ...) south to north (the benchmark: the
+        south and the north block)."""
+        if self.block_list is not None:
+            return tuple(self.block_list)
         return (
             (float(self.south_block_y_m[0]), float(self.south_block_y_m[1]), int(self.plants_south)),
             (float(self.north_block_y_m[0]), float(self.north_block_y_m[1]), int(self.plants_north)),

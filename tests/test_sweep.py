@@ -248,3 +248,29 @@ def test_ctrl_c_stops_a_cluster_sweep_within_5_s_and_leaves_a_readable_table(tmp
     assert 1 <= len(rows) < 15 and all(r["distance_m"] for r in rows)
     assert not [p for p in os.listdir(out) if p.endswith(".tmp")]
     json.loads((out / "sweep.json").read_text())
+
+
+def test_sweep_figure_pairs_the_feedforward_runs(tmp_path):
+    """The improvement (NoFF - FF)/NoFF is paired by sample and by the other grid
+    keys; the figure is written."""
+    from drake_gh.experiments.sweep.cases import SweepCase
+    from drake_gh.viz.sweep_figure import feedforward_improvements, plot_sweep
+
+    def case(i, grid, ff, payload, sample):
+        return SweepCase(i, (("control.feedforward.enabled", ff), ("robot.payload_kg", payload)),
+                         (), grid, sample, (("imu.pitch_bias_rad", str(0.001 * sample)),))
+
+    cases = [case(0, 0, "false", "0", 0), case(1, 0, "false", "0", 1),
+             case(2, 1, "true", "0", 0), case(3, 1, "true", "0", 1),
+             case(4, 2, "false", "70", 0), case(5, 3, "true", "70", 0)]
+    sae = {0: 0.2, 1: 0.4, 2: 0.05, 3: 0.3, 4: 0.5, 5: 0.5}
+
+    def metrics(s):
+        return {"tracking": {"SAE_n_filtered_ref": s}, "time_in_slip_s": 0.0,
+                "mpc": {"lateral_error_max_m": 0.01}, "distance_m": 1.0}
+
+    results = {i: (metrics(s), [], None) for i, s in sae.items()}
+    assert sorted(feedforward_improvements(cases, results)) == pytest.approx([0.0, 25.0, 75.0])
+    png = tmp_path / "sweep.png"
+    plot_sweep(cases, results, png)
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -138,6 +138,13 @@ def run_sweep(scenario_path, varies, out_dir, overrides=(), jobs: int = 1,
             _close(client, cluster)
     files = write_tables(out_dir, cases, keys, results, info)
     files.append(write_summary(out_dir, cases, results))
+    if any(r[2] is None for r in results.values()):
+        from drake_gh.files import atomic_write
+        from drake_gh.viz.sweep_figure import plot_sweep
+
+        figure = Path(out_dir) / "sweep.png"
+        atomic_write(figure, lambda tmp: plot_sweep(cases, results, tmp))
+        files.append(figure)
     rows = [{"case": c.name, "key": keys[c.index], "values": dict(c.values),
              "sampled": dict(c.sampled), "metrics": results[c.index][0],
              "files": results[c.index][1], "error": results[c.index][2]} for c in cases]

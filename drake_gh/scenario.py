@@ -200,7 +200,7 @@ def _check_serpentine(sc: Scenario) -> None:
 # --------------------------------------------------------------------------
 
 
-def _file_fields(sc: Scenario):
+def file_fields(sc: Scenario):
     """(key, config, field name) of every file path a scenario names."""
     return [("terrain.elevation.image_path", sc.terrain.elevation, "image_path"),
             ("control.feedforward.gains_file", sc.control.feedforward, "gains_file"),
@@ -217,7 +217,7 @@ def resolve_path(path: str, base_dir) -> str:
 
 
 def _absolute_paths(sc: Scenario, base_dir) -> None:
-    for key, cfg, name in _file_fields(sc):
+    for key, cfg, name in file_fields(sc):
         try:
             setattr(cfg, name, resolve_path(getattr(cfg, name), base_dir))
         except DataPathError as err:

@@ -141,11 +141,6 @@ def _advance(simulator, loop, scenario, station_ctx, chunk_s, progress, writer):
 PLOT_ROWS = 20000   # samples of a streamed log the run's figure shows, at most
 
 
-def resolved_scenario_yaml(sc: Scenario) -> str:
-    """The scenario as run (its file paths are absolute since it was loaded)."""
-    return dump_scenario(sc)
-
-
 def write_outputs(result: RunResult, out_dir, plot: bool = True) -> list:
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -154,7 +149,8 @@ def write_outputs(result: RunResult, out_dir, plot: bool = True) -> list:
     elif result.log_path is None or Path(result.log_path).resolve() != (out / "log.csv").resolve():
         raise ValueError(f"the run's log was streamed to {result.log_path}, not into {out}")
     write_text(out / "metrics.json", json.dumps(result.metrics, indent=2, sort_keys=False) + "\n")
-    write_text(out / "scenario.yaml", resolved_scenario_yaml(result.scenario))
+    # The scenario as run (its file paths are absolute since it was loaded).
+    write_text(out / "scenario.yaml", dump_scenario(result.scenario))
     files = ["log.csv", "metrics.json", "scenario.yaml"]
     if plot:
         from drake_gh.viz.plots import plot_run

@@ -30,15 +30,12 @@ from drake_gh.plant.vehicle import vehicle_params
 from drake_gh.run_log import LogPart, LogSignal
 from drake_gh.terrain.ground import Ground, build_ground
 
-STATION_OUTPUTS = ("state", "w", "tilt", "ground", "contact", "tau_slope", "soil")
-
-
 class Station(Diagram):
     def __init__(self, scenario, ground: Ground | None = None):
         super().__init__()
         sc = scenario
         self.scenario = sc
-        self.ground = ground or build_ground(sc.terrain, sc.seed)
+        self.ground = ground or build_ground(sc)
         self.vehicle = vehicle_params(sc.robot)
         b = DiagramBuilder()
         self.plant = b.AddNamedSystem("plant", Plant(sc, self.ground, self.vehicle))

@@ -119,8 +119,6 @@ class LoadObserver(Diagram):
 
     def __init__(self, bandwidth_radps: float, period_s: float, inertia: float):
         super().__init__()
-        self.bandwidth_radps = bandwidth_radps
-        self.inertia = inertia
         A, B, C = observer_matrices(bandwidth_radps, period_s, inertia)
         b = DiagramBuilder()
         inputs = b.AddNamedSystem("observer_inputs", Multiplexer([2, 4]))
@@ -131,7 +129,6 @@ class LoadObserver(Diagram):
         b.ExportOutput(eso.get_output_port(), "tau_load")
         b.BuildInto(self)
         self.set_name("load_observer")
-        self.eso = eso
 
 
 def make_load_observer(config, robot: RobotConfig, period_s: float) -> LoadObserver:

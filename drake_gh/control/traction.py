@@ -7,7 +7,7 @@ R F_lon = tau - C_D w - T_rr - Iyy w_dot, so the torque that keeps
 
     tau in [C_D w + T_rr + Iyy w_dot - share F_rmax R,  C_D w + T_rr + Iyy w_dot + share F_rmax R]
 
-(``SoilModel.torque_window``).  Both wheels of a side get the same torque, so
+(``SoilModel.make_torque_window``).  Both wheels of a side get the same torque, so
 the side's window is the intersection of its two wheels' windows (front and
 rear may stand on different soils at a sector border), intersected with the
 motor's own +-max_torque.  The soil under each wheel is the map's (the
@@ -62,15 +62,16 @@ class TractionLimit(LeafSystem):
     window_columns = ("tau_min_l", "tau_min_r", "tau_max_l", "tau_max_r")
 
     def __init__(self, config: TractionConfig, soils: dict, vehicle, max_torque_nm: float,
-                 period_s: float):
+                 period_s: float, rolling_resistance: bool = True):
         """``period_s``: the physics period (the window is that of the current
         wheel speeds and soils, w_dot their change over one period)."""
         super().__init__()
         self._cfg = config
-        self._soils = dict(soils)
-        self._m = vehicle.mass_per_wheel_kg
-        self._R = vehicle.wheel_radius_m
-        self._Iyy = vehicle.wheel_spin_inertia_kgm2
+        # soil id -> its window law, bound to this vehicle (SoilModel.make_torque_window)
+        self._windows = {k: m.make_torque_window(vehicle.mass_per_wheel_kg, vehicle.wheel_radius_m,
+                                                 vehicle.wheel_spin_inertia_kgm2,
+                                                 rolling_resistance)
+                         for k, m in soils.items()}
         self._max = max_torque_nm
         self._h = period_s
         self._tau_pi = self.DeclareVectorInputPort("tau_pi", 2)
@@ -101,8 +102,7 @@ class TractionLimit(LeafSystem):
             return lo + hi
         for i, side in enumerate(WHEEL_SIDE):
             w_dot = (w[i] - w_prev[i]) / self._h
-            a, b = self._soils[int(wheel_soils[i])].torque_window(
-                self._m, w[i], w_dot, self._R, self._Iyy, share)
+            a, b = self._windows[int(wheel_soils[i])](w[i], w_dot, share)
             if a > lo[side]:
                 lo[side] = a
             if b < hi[side]:

@@ -105,7 +105,7 @@ def add_inner_loop(builder, station, scenario, twist_port, turn_port=None) -> St
     if traction.enabled:
         limit = b.AddNamedSystem("traction_limit", TractionLimit(
             traction, station.ground.soils, vehicle, sc.control.pi.max_torque_nm,
-            sc.physics_period_s))
+            sc.physics_period_s, station.ground.rolling_resistance))
         b.Connect(tau, limit.GetInputPort("tau_pi"))
         b.Connect(station.GetOutputPort("w"), limit.GetInputPort("w"))
         b.Connect(station.GetOutputPort("ground"), limit.GetInputPort("ground"))

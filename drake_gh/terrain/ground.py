@@ -79,24 +79,14 @@ class Ground:
     greenhouse: Greenhouse | None
     rolling_resistance: bool
 
-    @property
-    def soil_names(self) -> dict:
-        return {k: m.name for k, m in self.soils.items()}
-
-    def soil_at(self, x: float, y: float):
-        """The soil model under a world point."""
-        return self.soils[self.soil_map.soil_at(x, y)]
 
 
-def build_ground(config, seed: int | None = None, base_dir=".") -> Ground:
-    """The ground of a scenario or of its ``terrain`` block (a TerrainConfig);
-    ``seed`` (default: the scenario's) draws the crop rows' jitter; relative
-    file paths are taken from ``base_dir``."""
-    if hasattr(config, "terrain"):
-        seed = config.seed if seed is None else seed
-        config = config.terrain
-    t = config
-    seed = 0 if seed is None else seed
+def build_ground(scenario, base_dir=".") -> Ground:
+    """The ground of a scenario's ``terrain`` block; its ``seed`` draws the crop
+    rows' jitter; relative file paths are taken from ``base_dir`` (a loaded
+    scenario's are absolute already)."""
+    t = scenario.terrain
+    seed = scenario.seed
     soil_map = SoilMap([z.box() for z in t.sectors], t.default_soil.id, t.sector_overlap)
     soils = {s.id: soil_model(s) for _, s in t.soil_configs()}
     greenhouse = None

@@ -96,17 +96,27 @@ class MvsimSoil:
         """The tyre law's rolling-resistance torque T_rr = C_rr m g R tanh(100 w) [N m]."""
         return self.c_rr * mass_kg * G * wheel_radius_m * math.tanh(100.0 * w_radps)
 
-    def torque_window(self, mass_kg: float, w_radps: float, w_dot_radps2: float,
-                      wheel_radius_m: float, spin_inertia_kgm2: float, share: float) -> tuple:
-        """(lowest, highest) motor torque [N m] that keeps the wheel's
-        longitudinal force within ``share`` of its friction limit: by the tyre
-        law, R F_lon = tau - C_D w - T_rr - Iyy w_dot, so
-        tau = C_D w + T_rr + Iyy w_dot +- share f_max R."""
-        centre = (self.damping_torque(w_radps)
-                  + self.rolling_torque(mass_kg, w_radps, wheel_radius_m)
-                  + spin_inertia_kgm2 * w_dot_radps2)
-        half = share * self.f_max(mass_kg) * wheel_radius_m
-        return centre - half, centre + half
+    def make_torque_window(self, mass_kg: float, wheel_radius_m: float,
+                           spin_inertia_kgm2: float, rolling_resistance: bool = True):
+        """The torque window of the tyre law on this soil, constants bound once::
+
+            window(w, w_dot, share) -> (lowest, highest) motor torque [N m]
+
+        that keeps the wheel's |F_lon| within ``share`` of its friction limit:
+        R F_lon = tau - C_D w - T_rr - Iyy w_dot, so
+        tau = C_D w + T_rr + Iyy w_dot +- share f_max R (it runs four times per
+        physics step)."""
+        c_d = self.c_d
+        k_rr = self.c_rr * mass_kg * G * wheel_radius_m if rolling_resistance else 0.0
+        f_max = self.f_max(mass_kg)
+        R, iyy, tanh = wheel_radius_m, spin_inertia_kgm2, math.tanh
+
+        def window(w, w_dot, share):
+            centre = c_d * w + k_rr * tanh(100.0 * w) + iyy * w_dot
+            half = share * f_max * R
+            return centre - half, centre + half
+
+        return window
 
     def make_tyre(self, period_s: float, mass_per_wheel_kg: float, wheel_radius_m: float,
                   spin_inertia_kgm2: float, rolling_resistance: bool = True):
@@ -124,7 +134,8 @@ class MvsimSoil:
         lat_gain = m_p / h                          # impulse that cancels lateral speed
         spin_gain = spin_inertia_kgm2 / (R * h)     # Iyy alpha_des / R per rad/s
         rr_gain = m_p_g * R if rolling_resistance else 0.0
-        c_d, c_rr = self.c_d, self.c_rr
+        c_d = self.c_d
+        k_rr = self.c_rr * rr_gain
         f_max = self.mu * m_p_g
         tanh = math.tanh
 
@@ -134,7 +145,7 @@ class MvsimSoil:
                 f_lat = f_max
             elif f_lat < -f_max:
                 f_lat = -f_max
-            t_rr = c_rr * rr_gain * tanh(100.0 * wi) if rr_gain else 0.0
+            t_rr = k_rr * tanh(100.0 * wi) if rr_gain else 0.0
             t_eff = tau - c_d * wi - t_rr
             f_lon = t_eff / R - spin_gain * ((vx - om * yi) / R - wi)
             slip = 0.0

@@ -77,7 +77,7 @@ class SectorBox:
 
 def benchmark_sectors() -> list[SectorBox]:
     """The three soil sectors of the benchmark greenhouse (SPEC section 3)."""
-    return [SectorBox(soil, x0, x1, y0, y1, name) for name, soil, x0, x1, y0, y1 in BENCHMARK_SECTORS]
+    return [c.box() for c in benchmark_sector_configs()]
 
 
 class SoilMap:

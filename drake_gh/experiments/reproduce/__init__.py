@@ -101,6 +101,7 @@ def reproduce(scenario_dir, out_dir, overrides=(), progress=True, write_runs=Fal
     writes the tables and figures.  ``identification``: recipe ->
     IdentificationConfig (default: the identify command's settings)."""
     from drake_gh.viz.compare import plot_constraints, plot_feedforward
+    from drake_gh.viz.plots import soil_names
 
     t_start = time.perf_counter()
     say = _stderr if progress else (lambda msg: None)
@@ -165,8 +166,7 @@ def reproduce(scenario_dir, out_dir, overrides=(), progress=True, write_runs=Fal
         p0 = min(k[0] for k in c_runs)
         sc = scenarios["constraints", p0, "free"]
         sectors = sector_order(logs["constraints", p0, "free"])
-        names = {int(s.id): s.name or f"soil {s.id}"
-                 for s in list(sc.terrain.soils) + [sc.terrain.default_soil]}
+        names = soil_names(sc)
         c_rows = constraint_rows(c_runs, sectors)
         c_targets = constraint_targets(c_rows)
         files += [out / "constraints.json", out / "constraints.md"]

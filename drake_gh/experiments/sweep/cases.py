@@ -12,14 +12,10 @@ from pathlib import Path
 
 import numpy as np
 
-from drake_gh.scenario import ScenarioError, dump_scenario, load_scenario, with_changes
+from drake_gh.scenario import ScenarioError, dump_scenario, file_fields, load_scenario, with_changes
 
 __all__ = ["SweepCase", "parse_vary", "parse_sample", "draw_samples", "sweep_cases",
            "case_key", "validate_cases"]
-
-# The fields of a scenario that name files: the key hashes their contents.
-FILE_FIELDS = ("terrain.elevation.image_path", "control.feedforward.gains_file",
-               "control.limits.offline_log")
 
 
 @dataclass(frozen=True)
@@ -149,10 +145,8 @@ def case_key(sc) -> str:
     replaced by the hash of the file's contents (the same files elsewhere give the
     same key; a changed file gives another)."""
     changes = {}
-    for field in FILE_FIELDS:
-        node = sc
-        for part in field.split("."):
-            node = getattr(node, part)
+    for field, cfg, name in file_fields(sc):
+        node = getattr(cfg, name)
         if node and Path(node).is_file():
             changes[field] = _file_digest(node)
     text = dump_scenario(with_changes(sc, **changes) if changes else sc)
